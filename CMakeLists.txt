@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.18)
+project(dem_bbm_verification LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+option(BBM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(BBM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(Threads REQUIRED)
+
+add_compile_options(-Wall -Wextra)
+
+# cases: scene schema, loader, closed forms. The root of the dependency direction.
+add_library(bbm_scene cases/scene.cc cases/analytic.cc)
+target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
+
+# dem: the DEM-BBM solver (Eigen only).
+add_library(bbm_dem dem/packing.cc dem/model.cc dem/metrics.cc dem/calibrate.cc)
+target_link_libraries(bbm_dem PUBLIC bbm_scene Eigen3::Eigen)
+
+# compare: what is asked of the solvers, reports; and the CLI.
+add_library(bbm_compare compare/report.cc compare/commands.cc)
+target_link_libraries(bbm_compare PUBLIC bbm_dem nlohmann_json::nlohmann_json)
+
+add_executable(bbm compare/main.cc)
+target_link_libraries(bbm PRIVATE bbm_compare CLI11::CLI11)
+
+enable_testing()
+add_subdirectory(tests)
+
+add_custom_target(verify
+  COMMAND $<TARGET_FILE:bbm> verify --cases ${CMAKE_SOURCE_DIR}/cases --out ${CMAKE_BINARY_DIR}/verify
+  DEPENDS bbm
+  USES_TERMINAL)

@@ -1,0 +1,59 @@
+#include "cases/analytic.h"
+
+#include <cmath>
+
+namespace bbm {
+
+namespace {
+constexpr double kKappa = 5.0 / 6.0;  // shear correction of a rectangular section
+}
+
+double axial_reference_displacement(const Scene& s) {
+  if (s.analytic != AnalyticKind::axial)
+    throw InputError(s.file, "analytic", "this needs an axial column (analytic = \"axial\")");
+  const double F = std::abs(s.total_load().y);
+  const double A = s.geometry.width * s.geometry.thickness;
+  return F * s.geometry.height / (s.material.young * A);
+}
+
+std::map<std::string, double> analytic_metrics(const Scene& s) {
+  std::map<std::string, double> out;
+  const Geometry& g = s.geometry;
+  const double E = s.material.young, nu = s.material.poisson;
+  const double G = E / (2.0 * (1.0 + nu));
+  const double A = g.height * g.thickness;                      // beam section (depth x b)
+  const double I = g.thickness * g.height * g.height * g.height / 12.0;
+  switch (s.analytic) {
+    case AnalyticKind::none: break;
+    case AnalyticKind::axial: {
+      const double Fy = s.total_load().y;  // signed
+      const double Acol = g.width * g.thickness;
+      out["uy_top_mean_mm"] = Fy * g.height / (E * Acol) * 1e3;
+      out["sy_mpa"] = Fy / Acol * 1e-6;
+      break;
+    }
+    case AnalyticKind::fixed_beam_uniform: {
+      const double q = s.load(Edge::top).line_load.y;  // signed, N/m
+      const double L = g.width;
+      const double eb = q * std::pow(L, 4) / (384.0 * E * I);
+      const double sh = q * L * L / (8.0 * kKappa * G * A);
+      out["uy_mid_eb_mm"] = eb * 1e3;
+      out["uy_mid_mm"] = (eb + sh) * 1e3;
+      out["m_end_knm"] = std::abs(q) * L * L / 12.0 * 1e-3;
+      out["m_mid_knm"] = std::abs(q) * L * L / 24.0 * 1e-3;
+      out["v_quarter_kn"] = std::abs(q) * L / 4.0 * 1e-3;
+      out["sx_mid_bottom_mpa"] = std::abs(q) * L * L / 24.0 * (0.5 * g.height) / I * 1e-6;
+      break;
+    }
+    case AnalyticKind::cantilever_end_load: {
+      const double P = s.load(Edge::right).line_load.y * g.height;  // signed total force
+      const double L = g.width;
+      out["uy_tip_eb_mm"] = P * L * L * L / (3.0 * E * I) * 1e3;
+      out["uy_tip_mm"] = (P * L * L * L / (3.0 * E * I) + P * L / (kKappa * G * A)) * 1e3;
+      break;
+    }
+  }
+  return out;
+}
+
+}  // namespace bbm

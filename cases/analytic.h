@@ -1,0 +1,27 @@
+// Closed-form answers for the scenes that have one (scene key `analytic`), in the units of the
+// metric names (mm, MPa). Derived by hand; cited in cases/README.md.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "cases/scene.h"
+
+namespace bbm {
+
+// Metric name -> closed-form value. Empty for AnalyticKind::none.
+//  axial (bar, load on top, bottom held):  uy_top_mean_mm = -F l / (E A)  (eq. 11), sy_mpa = -F/A
+//  fixed_beam_uniform (clamped both ends, q on top):
+//     uy_mid_eb_mm = -q L^4 / (384 E I)                 (Euler-Bernoulli)
+//     uy_mid_mm    = -(q L^4 / (384 E I) + q L^2 / (8 kappa G A))   (Timoshenko, kappa = 5/6)
+//     m_end_knm = q L^2 / 12, m_mid_knm = q L^2 / 24, v_quarter_kn = q L / 4
+//     sx_mid_bottom_mpa = M_mid (h/2) / I  (beam theory fibre stress at midspan)
+//  cantilever_end_load (left clamped, total force P on the right edge):
+//     uy_tip_mm = -(P L^3 / (3 E I) + P L / (kappa G A))
+std::map<std::string, double> analytic_metrics(const Scene& s);
+
+// The axial column's d_a = F l / (E A) [m] (eq. 11), F from the loads, l = height,
+// A = width * thickness. Throws InputError if the scene is not `analytic = "axial"`.
+double axial_reference_displacement(const Scene& s);
+
+}  // namespace bbm

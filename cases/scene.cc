@@ -1,0 +1,518 @@
+// Scene loading and validation (schema: cases/README.md).
+//
+// Every key is read through a TableReader that records which keys it used, so whatever is left
+// over is an unknown key and an error. Every error names the file (with the line where the
+// value stands, when toml++ knows it), the dotted key and the reason.
+#include "scene.h"
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+
+#define TOML_ENABLE_FORMATTERS 0
+#include <toml++/toml.h>
+
+namespace bbm {
+
+const char* edge_name(Edge e) {
+  switch (e) {
+    case Edge::left: return "left";
+    case Edge::right: return "right";
+    case Edge::bottom: return "bottom";
+    case Edge::top: return "top";
+  }
+  return "?";
+}
+
+const char* support_name(SupportKind s) {
+  switch (s) {
+    case SupportKind::none: return "free";
+    case SupportKind::fixed: return "fixed";
+    case SupportKind::pinned: return "pinned";
+    case SupportKind::roller_x: return "roller_x";
+    case SupportKind::roller_y: return "roller_y";
+  }
+  return "?";
+}
+
+const char* packing_name(Packing p) {
+  switch (p) {
+    case Packing::square: return "square";
+    case Packing::square_centered: return "square_centered";
+    case Packing::hexagonal: return "hexagonal";
+  }
+  return "?";
+}
+
+const char* dem_solver_name(DemSolver s) {
+  return s == DemSolver::static_solve ? "static" : "explicit";
+}
+
+Vec2 Scene::total_load() const {
+  Vec2 f;
+  for (Edge e : kAllEdges) {
+    const EdgeLoad& l = load(e);
+    if (!l.present) continue;
+    f.x += l.line_load.x * geometry.edge_length(e);
+    f.y += l.line_load.y * geometry.edge_length(e);
+  }
+  return f;
+}
+
+namespace {
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(6);
+  s << v;
+  return s.str();
+}
+
+const char* type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a number";
+    case toml::node_type::boolean: return "a boolean";
+    default: return "a date/time";
+  }
+}
+
+// Where errors point: the scene file (and line), or "--set" for a key given on the command line.
+struct Context {
+  std::string file;
+  std::set<std::string> overridden;  // dotted keys set with --set
+
+  [[noreturn]] void fail(const std::string& key, const std::string& reason,
+                         const toml::node* where = nullptr) const {
+    for (const std::string& k : overridden) {
+      // The key itself, or a table above it, came from --set.
+      if (key == k || key.rfind(k + ".", 0) == 0) throw InputError("--set", key, reason);
+    }
+    std::string f = file;
+    if (where && where->source().begin.line > 0)
+      f += ":" + std::to_string(where->source().begin.line);
+    throw InputError(f, key, reason);
+  }
+};
+
+class TableReader {
+ public:
+  TableReader(const toml::table& t, std::string prefix, const Context& ctx)
+      : t_(t), prefix_(std::move(prefix)), ctx_(ctx) {}
+
+  std::string full(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
+  [[noreturn]] void fail(const std::string& key, const std::string& reason,
+                         const toml::node* where = nullptr) const {
+    ctx_.fail(full(key), reason, where ? where : t_.get(key));
+  }
+
+  const toml::node* get(const std::string& key) {
+    used_.insert(key);
+    return t_.get(key);
+  }
+  bool has(const std::string& key) const { return t_.contains(key); }
+
+  const toml::table& table(const std::string& key) {
+    const toml::node* n = get(key);
+    if (!n) fail(key, "missing (a [" + full(key) + "] table is required)");
+    if (!n->is_table()) fail(key, std::string("expected a table, got ") + type_name(*n), n);
+    return *n->as_table();
+  }
+  const toml::table* optional_table(const std::string& key) {
+    if (!has(key)) return nullptr;
+    return &table(key);
+  }
+
+  // A finite number (TOML integer or float) that satisfies `ok`; `rule` says what ok means.
+  double number(const std::string& key, std::optional<double> fallback,
+                const std::function<bool(double)>& ok = nullptr, const std::string& rule = "") {
+    const toml::node* n = get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "missing (required number)");
+    }
+    return number_of(key, *n, ok, rule);
+  }
+  double number_of(const std::string& key, const toml::node& n,
+                   const std::function<bool(double)>& ok, const std::string& rule) const {
+    if (!n.is_number()) fail(key, std::string("expected a number, got ") + type_name(n), &n);
+    const double v = n.value<double>().value();
+    if (!std::isfinite(v)) fail(key, "must be a finite number (got " + fmt(v) + ")", &n);
+    if (ok && !ok(v)) fail(key, "must be " + rule + " (got " + fmt(v) + ")", &n);
+    return v;
+  }
+  std::optional<double> optional_number(const std::string& key,
+                                        const std::function<bool(double)>& ok = nullptr,
+                                        const std::string& rule = "") {
+    if (!has(key)) return std::nullopt;
+    return number(key, std::nullopt, ok, rule);
+  }
+  long integer(const std::string& key, long fallback, long lo, long hi) {
+    const toml::node* n = get(key);
+    if (!n) return fallback;
+    if (!n->is_integer()) fail(key, std::string("expected an integer, got ") + type_name(*n), n);
+    const long v = static_cast<long>(n->value<int64_t>().value());
+    if (v < lo || v > hi)
+      fail(key, "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "] (got " +
+                    std::to_string(v) + ")",
+           n);
+    return v;
+  }
+  std::string string(const std::string& key, std::optional<std::string> fallback) {
+    const toml::node* n = get(key);
+    if (!n) {
+      if (fallback) return *fallback;
+      fail(key, "missing (required string)");
+    }
+    if (!n->is_string()) fail(key, std::string("expected a string, got ") + type_name(*n), n);
+    return n->value<std::string>().value();
+  }
+  // A string that must be one of `names`; returns its index.
+  template <typename Enum>
+  Enum choice(const std::string& key, std::optional<Enum> fallback,
+              const std::vector<std::pair<const char*, Enum>>& names) {
+    if (!has(key) && fallback) {
+      get(key);
+      return *fallback;
+    }
+    const std::string s = string(key, std::nullopt);
+    std::string list;
+    for (const auto& [name, value] : names) {
+      if (s == name) return value;
+      list += (list.empty() ? "" : ", ") + std::string(name);
+    }
+    fail(key, "unknown value \"" + s + "\" (expected one of: " + list + ")");
+  }
+  std::vector<double> numbers(const std::string& key, const toml::node& n, size_t exact_size,
+                              const std::function<bool(double)>& ok, const std::string& rule) {
+    const toml::array* a = n.as_array();
+    if (!a) fail(key, std::string("expected an array of numbers, got ") + type_name(n), &n);
+    if (exact_size && a->size() != exact_size)
+      fail(key, "expected " + std::to_string(exact_size) + " numbers, got " +
+                    std::to_string(a->size()),
+           &n);
+    if (a->empty()) fail(key, "must not be empty", &n);
+    std::vector<double> out;
+    for (const toml::node& e : *a) out.push_back(number_of(key, e, ok, rule));
+    return out;
+  }
+  Vec2 vec2(const std::string& key) {
+    const toml::node* n = get(key);
+    const std::vector<double> v = numbers(key, *n, 2, nullptr, "");
+    return {v[0], v[1]};
+  }
+
+  // Everything in the table that nobody asked for is an unknown key.
+  void finish() const {
+    for (auto&& [k, v] : t_) {
+      const std::string key(k.str());
+      if (!used_.count(key)) ctx_.fail(full(key), "unknown key", &v);
+    }
+  }
+
+ private:
+  const toml::table& t_;
+  std::string prefix_;
+  const Context& ctx_;
+  std::set<std::string> used_;
+};
+
+const auto positive = [](double v) { return v > 0.0; };
+
+// Apply one --set override to the parsed document.
+void apply_override(toml::table& doc, const Override& o) {
+  std::vector<std::string> parts;
+  std::stringstream ss(o.key);
+  for (std::string p; std::getline(ss, p, '.');) {
+    if (p.empty()) throw InputError("--set", o.key, "empty component in dotted key");
+    parts.push_back(p);
+  }
+  if (parts.empty()) throw InputError("--set", o.key, "empty key");
+  toml::table parsed;
+  try {
+    parsed = toml::parse("v = " + o.value);
+  } catch (const toml::parse_error&) {
+    // A bare word (hexagonal, explicit) is taken as a string; anything else is malformed.
+    const bool bare = !o.value.empty() &&
+                      o.value.find_first_of("\"'[]{}=,# \t") == std::string::npos;
+    if (!bare) throw InputError("--set", o.key, "cannot parse value \"" + o.value + "\"");
+    parsed.insert_or_assign("v", o.value);
+  }
+  toml::table* t = &doc;
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    toml::node* n = t->get(parts[i]);
+    if (!n) {
+      t->insert_or_assign(parts[i], toml::table{});
+      n = t->get(parts[i]);
+    }
+    if (!n->is_table()) throw InputError("--set", o.key, parts[i] + " is not a table");
+    t = n->as_table();
+  }
+  t->insert_or_assign(parts.back(), *parsed.get("v"));
+}
+
+// Which of the three continuum rigid-body modes (u_x, u_y, rotation about the origin) the edge
+// supports hold. Each held component on an edge is sampled at the edge's two end points; the
+// supports restrain every rigid mode iff these rows have rank 3.
+std::string unrestrained_modes(const Scene& s) {
+  std::vector<std::array<double, 3>> rows;
+  const double W = s.geometry.width, H = s.geometry.height;
+  for (Edge e : kAllEdges) {
+    const SupportKind k = s.support(e);
+    if (k == SupportKind::none) continue;
+    const bool hold_x = k != SupportKind::roller_x;
+    const bool hold_y = k != SupportKind::roller_y;
+    std::array<Vec2, 2> ends;
+    switch (e) {
+      case Edge::left: ends = {Vec2{0, 0}, Vec2{0, H}}; break;
+      case Edge::right: ends = {Vec2{W, 0}, Vec2{W, H}}; break;
+      case Edge::bottom: ends = {Vec2{0, 0}, Vec2{W, 0}}; break;
+      case Edge::top: ends = {Vec2{0, H}, Vec2{W, H}}; break;
+    }
+    for (const Vec2& p : ends) {
+      // Rigid motion u = (tx - th y, ty + th x).
+      if (hold_x) rows.push_back({1.0, 0.0, -p.y});
+      if (hold_y) rows.push_back({0.0, 1.0, p.x});
+    }
+  }
+  // Rank by Gram-Schmidt on the 3 columns (mode space), with a scale-aware tolerance.
+  const double L = std::max(W, H);
+  std::array<std::vector<double>, 3> cols;
+  for (const auto& r : rows)
+    for (int j = 0; j < 3; ++j) cols[j].push_back(j == 2 ? r[j] / L : r[j]);
+  const char* names[3] = {"translation in x", "translation in y", "rotation"};
+  std::string free_modes;
+  std::vector<std::vector<double>> basis;
+  for (int j = 0; j < 3; ++j) {
+    std::vector<double> v = cols[j];
+    for (const auto& b : basis) {
+      double d = 0;
+      for (size_t i = 0; i < v.size(); ++i) d += v[i] * b[i];
+      for (size_t i = 0; i < v.size(); ++i) v[i] -= d * b[i];
+    }
+    double n = 0;
+    for (double x : v) n += x * x;
+    n = std::sqrt(n);
+    if (n < 1e-9) {
+      free_modes += (free_modes.empty() ? "" : ", ") + std::string(names[j]);
+      continue;
+    }
+    for (double& x : v) x /= n;
+    basis.push_back(v);
+  }
+  return free_modes;
+}
+
+}  // namespace
+
+Override parse_override(const std::string& assignment) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set", assignment, "expected key=value");
+  return {assignment.substr(0, eq), assignment.substr(eq + 1)};
+}
+
+Scene parse_scene(const std::string& text, const std::string& file,
+                  const std::vector<Override>& overrides) {
+  toml::table doc;
+  try {
+    doc = toml::parse(text, file);
+  } catch (const toml::parse_error& e) {
+    std::string where = file;
+    if (e.source().begin.line > 0) where += ":" + std::to_string(e.source().begin.line);
+    throw InputError(where, "", "not valid TOML: " + std::string(e.description()));
+  }
+  Context ctx{file, {}};
+  for (const Override& o : overrides) {
+    apply_override(doc, o);
+    ctx.overridden.insert(o.key);
+  }
+
+  Scene s;
+  s.file = file;
+  TableReader root(doc, "", ctx);
+  {
+    std::string stem = file;
+    if (auto p = stem.find_last_of('/'); p != std::string::npos) stem = stem.substr(p + 1);
+    if (auto p = stem.rfind(".toml"); p != std::string::npos) stem = stem.substr(0, p);
+    s.name = root.string("name", stem);
+    s.description = root.string("description", std::string());
+  }
+
+  {  // [geometry]
+    TableReader g(root.table("geometry"), "geometry", ctx);
+    g.choice<int>("shape", 0, {{"rectangle", 0}});
+    s.geometry.width = g.number("width", std::nullopt, positive, "> 0 [m]");
+    s.geometry.height = g.number("height", std::nullopt, positive, "> 0 [m]");
+    s.geometry.thickness = g.number("thickness", std::nullopt, positive, "> 0 [m]");
+    g.finish();
+  }
+
+  {  // [material]
+    TableReader m(root.table("material"), "material", ctx);
+    s.material.young = m.number("young", std::nullopt, positive, "> 0 [Pa]");
+    s.material.poisson = m.number(
+        "poisson", std::nullopt, [](double v) { return v > -1.0 && v < 0.5; },
+        "in (-1, 0.5)");
+    s.material.density = m.number("density", 2500.0, positive, "> 0 [kg/m^3]");
+    s.material.tensile_strength = m.optional_number("tensile_strength", positive, "> 0 [Pa]");
+    s.material.compressive_strength =
+        m.optional_number("compressive_strength", positive, "> 0 [Pa]");
+    s.material.shear_strength = m.optional_number("shear_strength", positive, "> 0 [Pa]");
+    m.finish();
+  }
+
+  {  // [supports]
+    TableReader sup(root.table("supports"), "supports", ctx);
+    for (Edge e : kAllEdges)
+      s.supports[static_cast<int>(e)] = sup.choice<SupportKind>(
+          edge_name(e), SupportKind::none,
+          {{"free", SupportKind::none},
+           {"fixed", SupportKind::fixed},
+           {"pinned", SupportKind::pinned},
+           {"roller_x", SupportKind::roller_x},
+           {"roller_y", SupportKind::roller_y}});
+    sup.finish();
+    const std::string modes = unrestrained_modes(s);
+    if (!modes.empty())
+      ctx.fail("supports", "the supports leave a mechanism (free rigid-body " + modes + ")",
+               doc.get("supports"));
+  }
+
+  {  // [loads.<edge>]
+    TableReader loads(root.table("loads"), "loads", ctx);
+    bool any = false;
+    for (Edge e : kAllEdges) {
+      const toml::table* t = loads.optional_table(edge_name(e));
+      if (!t) continue;
+      TableReader l(*t, std::string("loads.") + edge_name(e), ctx);
+      EdgeLoad& load = s.loads[static_cast<int>(e)];
+      const bool line = l.has("line_load"), total = l.has("total_force");
+      if (line == total)
+        l.fail(line ? "total_force" : "line_load",
+               "give exactly one of line_load [N/m] and total_force [N]",
+               line ? nullptr : static_cast<const toml::node*>(t));
+      load.present = true;
+      if (line) {
+        load.line_load = l.vec2("line_load");
+      } else {
+        const Vec2 f = l.vec2("total_force");
+        const double len = s.geometry.edge_length(e);
+        load.line_load = {f.x / len, f.y / len};
+        load.given_as_total = true;
+      }
+      l.finish();
+      const SupportKind k = s.support(e);
+      if (k == SupportKind::fixed || k == SupportKind::pinned)
+        l.fail(line ? "line_load" : "total_force",
+               std::string("the edge is ") + support_name(k) +
+                   ": its load would go straight into the support");
+      if (load.line_load.x != 0.0 || load.line_load.y != 0.0) any = true;
+    }
+    loads.finish();
+    if (!any) ctx.fail("loads", "no edge carries a non-zero load", doc.get("loads"));
+  }
+
+  {  // [dem]
+    TableReader d(root.table("dem"), "dem", ctx);
+    s.dem.packing = d.choice<Packing>("packing", std::nullopt,
+                                      {{"square", Packing::square},
+                                       {"square_centered", Packing::square_centered},
+                                       {"hexagonal", Packing::hexagonal}});
+    const double min_side = std::min(s.geometry.width, s.geometry.height);
+    s.dem.spacing = d.number("spacing", std::nullopt, positive, "> 0 [m]");
+    if (s.dem.spacing > min_side)
+      d.fail("spacing", "larger than the body (" + fmt(s.dem.spacing) + " m > shorter side " +
+                            fmt(min_side) + " m): no two particles fit across it");
+    const toml::node* lam = d.get("lambda");
+    if (!lam) d.fail("lambda", "missing (a number, or an array of numbers, each > 0)");
+    const auto lam_ok = [](double v) { return v > 0.0 && v <= 2.0; };
+    if (lam->is_array())
+      s.dem.lambdas = d.numbers("lambda", *lam, 0, lam_ok, "in (0, 2]");
+    else
+      s.dem.lambdas = {d.number_of("lambda", *lam, lam_ok, "in (0, 2]")};
+    s.dem.solver = d.choice<DemSolver>(
+        "solver", DemSolver::static_solve,
+        {{"static", DemSolver::static_solve}, {"explicit", DemSolver::explicit_dynamics}});
+    s.dem.bond_tolerance = d.number(
+        "bond_tolerance", 0.02, [](double v) { return v >= 0.0 && v <= 0.2; }, "in [0, 0.2]");
+    s.dem.small_radius = d.number(
+        "small_radius", 0.4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
+    s.dem.dt_factor = d.number(
+        "dt_factor", 0.5, [](double v) { return v > 0.0 && v < 1.0; },
+        "in (0, 1): a time step at or above the critical one is unstable");
+    s.dem.residual_tol = d.number(
+        "residual_tol", 1e-6, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
+    s.dem.max_steps = d.integer("max_steps", s.dem.max_steps, 1, 1000000000L);
+    d.finish();
+  }
+
+  if (const toml::table* f = root.optional_table("fem")) {  // [fem]
+    TableReader r(*f, "fem", ctx);
+    s.fem.degree = static_cast<int>(r.integer("degree", 2, 1, 4));
+    s.fem.refinements = static_cast<int>(r.integer("refinements", 3, 0, 8));
+    s.fem.tolerance = r.number(
+        "tolerance", 1e-4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
+    s.fem.plane_strain =
+        r.choice<bool>("plane", false, {{"stress", false}, {"strain", true}});
+    r.finish();
+  }
+
+  s.analytic = root.choice<AnalyticKind>(
+      "analytic", AnalyticKind::none,
+      {{"none", AnalyticKind::none},
+       {"axial", AnalyticKind::axial},
+       {"fixed_beam_uniform", AnalyticKind::fixed_beam_uniform},
+       {"cantilever_end_load", AnalyticKind::cantilever_end_load}});
+
+  if (const toml::table* p = root.optional_table("paper")) {  // [paper]
+    TableReader r(*p, "paper", ctx);
+    PaperReference ref;
+    ref.source = r.string("source", std::string());
+    if (r.has("lambdas")) ref.lambdas = r.numbers("lambdas", *r.get("lambdas"), 0, positive, "> 0");
+    if (r.has("dy_mm")) ref.dy_mm = r.numbers("dy_mm", *r.get("dy_mm"), 0, positive, "> 0");
+    if (ref.lambdas.size() != ref.dy_mm.size())
+      r.fail("dy_mm", "must have one entry per paper.lambdas entry");
+    ref.fit_a = r.optional_number("fit_a", positive, "> 0");
+    ref.fit_b = r.optional_number("fit_b");
+    ref.fit_r2 = r.optional_number("fit_r2");
+    ref.lambda_star = r.optional_number("lambda_star", positive, "> 0");
+    ref.tolerance = r.number(
+        "tolerance", 0.0, [](double v) { return v >= 0.0 && v < 1.0; }, "in [0, 1)");
+    for (const char* side : {"fem", "dem"}) {
+      const toml::table* t = r.optional_table(side);
+      if (!t) continue;
+      TableReader m(*t, std::string("paper.") + side, ctx);
+      auto& out = std::string(side) == "fem" ? ref.fem : ref.dem;
+      for (auto&& [k, v] : *t) {
+        const std::string key(k.str());
+        m.get(key);
+        out[key] = m.number_of(key, v, nullptr, "");
+      }
+      m.finish();
+    }
+    r.finish();
+    s.paper = ref;
+  }
+
+  root.finish();
+  return s;
+}
+
+Scene load_scene(const std::string& path, const std::vector<Override>& overrides) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, "", "cannot open the scene file");
+  std::ostringstream buf;
+  buf << in.rdbuf();
+  if (in.bad()) throw InputError(path, "", "cannot read the scene file (is it a directory?)");
+  return parse_scene(buf.str(), path, overrides);
+}
+
+}  // namespace bbm

@@ -1,0 +1,128 @@
+// A scene: one structural problem that both solvers (DEM-BBM and the FEM reference) are asked
+// to solve. Loaded from a TOML file (schema and units in cases/README.md), validated in full
+// before any solver sees it, so a solver can trust every field.
+//
+// SI units throughout: metres, newtons, pascals, kilograms, seconds.
+#pragma once
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "errors.h"
+
+namespace bbm {
+
+enum class Edge { left = 0, right = 1, bottom = 2, top = 3 };
+inline constexpr std::array<Edge, 4> kAllEdges{Edge::left, Edge::right, Edge::bottom, Edge::top};
+const char* edge_name(Edge e);
+
+// What a support holds on one edge. roller_x rolls along x (u_y held), roller_y rolls along y
+// (u_x held); pinned holds both translations; fixed also holds the rotation (DEM) -- for the
+// continuum the two are the same: a plane-elasticity edge has no rotational DOF.
+enum class SupportKind { none, fixed, pinned, roller_x, roller_y };
+const char* support_name(SupportKind s);
+
+enum class Packing { square, square_centered, hexagonal };
+const char* packing_name(Packing p);
+
+enum class DemSolver { static_solve, explicit_dynamics };
+const char* dem_solver_name(DemSolver s);
+
+struct Vec2 {
+  double x = 0.0, y = 0.0;
+};
+
+struct Geometry {  // a rectangle [0, width] x [0, height], thickness out of plane
+  double width = 0.0, height = 0.0, thickness = 0.0;
+  double edge_length(Edge e) const {
+    return (e == Edge::left || e == Edge::right) ? height : width;
+  }
+};
+
+struct Material {
+  double young = 0.0;    // E [Pa]
+  double poisson = 0.0;  // nu [-]
+  double density = 2500.0;  // rho [kg/m^3]; PAPER_NOTES: concrete, not given by the paper
+  std::optional<double> tensile_strength;  // allowable bond sigma [Pa] (eq. 7)
+  std::optional<double> compressive_strength;  // allowable |sigma_min| [Pa]
+  std::optional<double> shear_strength;    // allowable bond tau [Pa] (eq. 8)
+};
+
+// A uniform load on one edge, stored as a line load [N/m]. A scene may give it as a total force
+// [N]; that is the line load times the edge length, and `given_as_total` records which.
+struct EdgeLoad {
+  bool present = false;
+  Vec2 line_load;
+  bool given_as_total = false;
+};
+
+struct DemSettings {
+  Packing packing = Packing::square;
+  double spacing = 0.0;  // centre distance of neighbouring equal discs (= 2 r) [m]
+  std::vector<double> lambdas;  // bond height coefficient(s); lambdas[0] is "the" lambda
+  DemSolver solver = DemSolver::static_solve;
+  double bond_tolerance = 0.02;  // bond if distance <= (1 + tol) (r1 + r2)
+  double small_radius = 0.4;     // square_centered: centre-disc radius / r (PAPER_NOTES)
+  double dt_factor = 0.5;        // explicit: dt = dt_factor * dt_crit
+  double residual_tol = 1e-6;    // explicit: stop when |out-of-balance| / |load| below this
+  long max_steps = 2000000;      // explicit: step cap
+  double lambda() const { return lambdas.front(); }
+};
+
+struct FemSettings {
+  int degree = 2;
+  int refinements = 3;      // uniform refinements of the base mesh (upper bound when adaptive)
+  double tolerance = 1e-4;  // relative error estimate at which refinement stops
+  bool plane_strain = false;
+};
+
+// Published values a case is checked against (Tables 1-3 of the paper).
+struct PaperReference {
+  std::string source;
+  std::vector<double> lambdas;  // Table 1 rows
+  std::vector<double> dy_mm;    // Table 1 deformation d_y [mm]
+  std::optional<double> fit_a, fit_b, fit_r2, lambda_star;  // Table 2
+  double tolerance = 0.0;  // relative tolerance on every Table 1 entry (0: not checked)
+  std::map<std::string, double> fem, dem;  // Table 3 style: metric name -> value
+};
+
+// Closed-form reference a scene may name.
+enum class AnalyticKind { none, axial, fixed_beam_uniform, cantilever_end_load };
+
+struct Scene {
+  std::string file;  // where it was loaded from (for messages)
+  std::string name;
+  std::string description;
+  Geometry geometry;
+  Material material;
+  std::array<SupportKind, 4> supports{SupportKind::none, SupportKind::none, SupportKind::none,
+                                      SupportKind::none};
+  std::array<EdgeLoad, 4> loads{};
+  DemSettings dem;
+  FemSettings fem;
+  AnalyticKind analytic = AnalyticKind::none;
+  std::optional<PaperReference> paper;
+
+  SupportKind support(Edge e) const { return supports[static_cast<int>(e)]; }
+  const EdgeLoad& load(Edge e) const { return loads[static_cast<int>(e)]; }
+  // Sum of all edge loads [N].
+  Vec2 total_load() const;
+};
+
+// One "--set key=value" override. The value is TOML (3, 0.5, "text", [1, 2]); a bare word that
+// is not valid TOML is taken as a string, so `--set dem.packing=hexagonal` works unquoted.
+struct Override {
+  std::string key;
+  std::string value;
+};
+Override parse_override(const std::string& assignment);  // throws InputError on "key" alone
+
+// Load, apply overrides, validate. Throws InputError naming file (or "--set"), key and reason.
+Scene load_scene(const std::string& path, const std::vector<Override>& overrides = {});
+Scene parse_scene(const std::string& toml_text, const std::string& file_label,
+                  const std::vector<Override>& overrides = {});
+
+}  // namespace bbm

@@ -1,0 +1,43 @@
+// The CLI's commands as library calls: each returns the process exit code (0 ok, 1 a gate or
+// tolerance failed) and throws bbm::Error for bad input or solver failure, which main() turns
+// into one line and exit code 2 (input) or 3 (solver).
+#pragma once
+
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "cases/scene.h"
+
+namespace bbm::compare {
+
+struct RunOptions {
+  std::string scene;
+  std::vector<Override> sets;
+  std::string out_dir;  // empty: no folder output
+  std::string json;     // empty: no JSON file
+  bool quiet = false;
+};
+int cmd_run(const RunOptions& o, std::ostream& out);
+
+struct CalibrateOptions {
+  std::string scene;
+  std::vector<Override> sets;
+  std::vector<double> lambdas;  // empty: the scene's dem.lambda list (or the paper's)
+  std::string json;
+  bool quiet = false;
+};
+int cmd_calibrate(const CalibrateOptions& o, std::ostream& out);
+
+struct VerifyOptions {
+  std::string cases_dir = "cases";
+  std::string out_dir = "build/verify";
+  bool quiet = false;
+};
+int cmd_verify(const VerifyOptions& o, std::ostream& out);
+
+// "1.0,0.85,0.7" -> {1.0, 0.85, 0.7}; throws InputError("command line", "--lambdas", ...).
+std::vector<double> parse_lambda_list(const std::string& text);
+
+}  // namespace bbm::compare

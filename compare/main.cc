@@ -1,0 +1,74 @@
+// bbm: the command-line front end of the DEM-BBM vs FEM verification suite.
+//
+// The only place that turns exceptions into messages and exit codes:
+//   0 success, 1 a gate or tolerance failed, 2 bad input, 3 a solver failed.
+#include <CLI/CLI.hpp>
+#include <iostream>
+
+#include "compare/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace bbm;
+  CLI::App app{"bbm: DEM-BBM vs FEM verification suite (Varga & Cermak 2023)"};
+  app.require_subcommand(1);
+  std::vector<std::string> sets;
+  auto parse_sets = [&]() {
+    std::vector<Override> out;
+    for (const auto& s : sets) out.push_back(parse_override(s));
+    return out;
+  };
+
+  compare::RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Solve one scene and report its metrics");
+  run_cmd->add_option("scene", run.scene, "scene file (*.toml)")->required();
+  run_cmd->add_option("--set", sets, "override a scene key: --set dem.spacing=0.05");
+  run_cmd->add_option("--out", run.out_dir, "folder for results.json (and VTK output)");
+  run_cmd->add_option("--json", run.json, "write results.json here");
+  run_cmd->add_flag("--quiet,-q", run.quiet, "print nothing but errors");
+
+  compare::CalibrateOptions cal;
+  std::string lambdas;
+  auto* cal_cmd = app.add_subcommand("calibrate", "Fit d/d_a = a lambda^b on an axial column");
+  cal_cmd->add_option("scene", cal.scene, "axial column scene (*.toml)")->required();
+  cal_cmd->add_option("--lambdas", lambdas, "comma-separated lambdas, e.g. 1.0,0.85,0.7,0.5");
+  cal_cmd->add_option("--set", sets, "override a scene key");
+  cal_cmd->add_option("--json", cal.json, "write the calibration JSON here");
+  cal_cmd->add_flag("--quiet,-q", cal.quiet, "print nothing but errors");
+
+  compare::VerifyOptions ver;
+  auto* ver_cmd = app.add_subcommand("verify", "Run every shipped case and check the gates");
+  ver_cmd->add_option("--cases", ver.cases_dir, "folder of scene files")->capture_default_str();
+  ver_cmd->add_option("--out", ver.out_dir, "output folder")->capture_default_str();
+  ver_cmd->add_flag("--quiet,-q", ver.quiet, "print only the summary lines");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  try {
+    if (*run_cmd) {
+      run.sets = parse_sets();
+      return compare::cmd_run(run, std::cout);
+    }
+    if (*cal_cmd) {
+      cal.sets = parse_sets();
+      if (!lambdas.empty()) cal.lambdas = compare::parse_lambda_list(lambdas);
+      return compare::cmd_calibrate(cal, std::cout);
+    }
+    if (*ver_cmd) return compare::cmd_verify(ver, std::cout);
+  } catch (const InputError& e) {
+    std::cerr << "bbm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const MechanismError& e) {
+    std::cerr << "bbm: error: " << e.what() << "\n";
+    return 2;
+  } catch (const SolverError& e) {
+    std::cerr << "bbm: solver failed: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "bbm: internal error: " << e.what() << "\n";
+    return 3;
+  }
+  return 0;
+}

@@ -1,0 +1,195 @@
+#include "compare/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <unistd.h>
+
+#include "cases/analytic.h"
+
+namespace bbm::compare {
+
+namespace fs = std::filesystem;
+
+void ensure_dir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw InputError("--out", dir, "cannot create the output folder (" + ec.message() + ")");
+}
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(path, "", "cannot write the output file");
+    out << content;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw InputError(path, "", "writing the output file failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw InputError(path, "", "cannot move the output file into place (" + ec.message() + ")");
+  }
+}
+
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+namespace {
+nlohmann::json metrics_json(const std::map<std::string, double>& m) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [k, v] : m) j[k] = finite_or_null(v);
+  return j;
+}
+}  // namespace
+
+nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::Result& r) {
+  nlohmann::json j;
+  j["case"] = s.name;
+  j["scene"] = s.file;
+  j["dem"] = {{"metrics", metrics_json(r.metrics)},
+              {"wall_s", r.wall_s},
+              {"particles", r.particles},
+              {"bonds", r.bond_count},
+              {"dofs", 3 * r.particles},
+              {"packing", packing_name(s.dem.packing)},
+              {"spacing", s.dem.spacing},
+              {"lambda", lambda},
+              {"solver", dem_solver_name(s.dem.solver)}};
+  const auto analytic = analytic_metrics(s);
+  if (!analytic.empty()) j["analytic"] = metrics_json(analytic);
+  return j;
+}
+
+nlohmann::json calibration_json(const Scene& s, const dem::Calibration& c) {
+  nlohmann::json j;
+  j["case"] = s.name;
+  j["packing"] = packing_name(s.dem.packing);
+  j["spacing"] = s.dem.spacing;
+  j["particles"] = c.particles;
+  j["bonds"] = c.bonds;
+  j["d_a_mm"] = c.d_a_mm;
+  j["lambdas"] = c.lambdas;
+  j["dy_mm"] = c.dy_mm;
+  j["ratios"] = c.ratios;
+  j["fit"] = {{"a", c.fit.a}, {"b", c.fit.b}, {"r2", c.fit.r2}, {"space", "log"}};
+  j["lambda_star_fit"] = c.lambda_star_fit;
+  j["lambda_star_root"] = c.lambda_star_root;
+  j["root_solves"] = c.root_solves;
+  j["wall_s"] = c.wall_s;
+  if (s.paper) {
+    const PaperReference& p = *s.paper;
+    nlohmann::json pj;
+    pj["source"] = p.source;
+    pj["lambdas"] = p.lambdas;
+    pj["dy_mm"] = p.dy_mm;
+    if (p.fit_a) pj["fit"] = {{"a", *p.fit_a}, {"b", p.fit_b.value_or(0)},
+                              {"r2", p.fit_r2.value_or(0)}};
+    if (p.lambda_star) pj["lambda_star"] = *p.lambda_star;
+    j["paper"] = pj;
+    const CalibrationCheck chk = check_calibration(s, c);
+    if (chk.checked)
+      j["check"] = {{"tolerance", p.tolerance}, {"worst_rel", chk.worst_rel}, {"pass", chk.pass}};
+  }
+  return j;
+}
+
+namespace {
+// Our d_y at the paper's lambda, when that lambda was solved.
+const double* ours_at(const dem::Calibration& c, double lam) {
+  for (size_t k = 0; k < c.lambdas.size(); ++k)
+    if (std::abs(c.lambdas[k] - lam) < 1e-12) return &c.dy_mm[k];
+  return nullptr;
+}
+std::string f(double v, int prec) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(prec) << v;
+  return s.str();
+}
+}  // namespace
+
+CalibrationCheck check_calibration(const Scene& s, const dem::Calibration& c) {
+  CalibrationCheck chk;
+  if (!s.paper || s.paper->tolerance <= 0 || s.paper->dy_mm.empty()) return chk;
+  chk.checked = true;
+  const PaperReference& p = *s.paper;
+  for (size_t k = 0; k < p.lambdas.size(); ++k) {
+    const double* ours = ours_at(c, p.lambdas[k]);
+    if (!ours) {
+      chk.pass = false;
+      chk.worst_rel = INFINITY;
+      continue;
+    }
+    const double rel = std::abs(*ours - p.dy_mm[k]) / p.dy_mm[k];
+    chk.worst_rel = std::max(chk.worst_rel, rel);
+    if (!(rel <= p.tolerance)) chk.pass = false;
+  }
+  return chk;
+}
+
+std::string calibration_table_md(const Scene& s, const dem::Calibration& c) {
+  std::ostringstream o;
+  o << "| lambda | d_y ours [mm] | d_y paper [mm] | d_y/d_y,a ours [%] | d_y/d_y,a paper [%] | "
+       "difference |\n|---|---|---|---|---|---|\n";
+  for (size_t k = 0; k < c.lambdas.size(); ++k) {
+    o << "| " << f(c.lambdas[k], 2) << " | " << f(c.dy_mm[k], 4) << " | ";
+    double paper = NAN;
+    if (s.paper)
+      for (size_t q = 0; q < s.paper->lambdas.size(); ++q)
+        if (std::abs(s.paper->lambdas[q] - c.lambdas[k]) < 1e-12) paper = s.paper->dy_mm[q];
+    if (std::isfinite(paper))
+      o << f(paper, 3) << " | " << f(100 * c.ratios[k], 2) << " | "
+        << f(100 * paper / c.d_a_mm, 1) << " | " << f(100 * (c.dy_mm[k] / paper - 1), 2)
+        << " % |\n";
+    else
+      o << "- | " << f(100 * c.ratios[k], 2) << " | - | - |\n";
+  }
+  o << "\n| fit (eq. 12, log space) | a | b | R^2 | lambda* = a^(-1/b) | lambda* (root find) |\n"
+       "|---|---|---|---|---|---|\n";
+  o << "| ours | " << f(c.fit.a, 4) << " | " << f(c.fit.b, 3) << " | " << f(c.fit.r2, 4) << " | "
+    << f(c.lambda_star_fit, 4) << " | " << f(c.lambda_star_root, 4) << " |\n";
+  if (s.paper && s.paper->fit_a)
+    o << "| paper | " << f(*s.paper->fit_a, 4) << " | " << f(s.paper->fit_b.value_or(NAN), 3)
+      << " | " << f(s.paper->fit_r2.value_or(NAN), 4) << " | "
+      << f(s.paper->lambda_star.value_or(NAN), 4) << " | - |\n";
+  return o.str();
+}
+
+std::string calibration_table_text(const Scene& s, const dem::Calibration& c) {
+  std::ostringstream o;
+  o << "  lambda   d_y ours   d_y paper   ratio ours   diff\n";
+  for (size_t k = 0; k < c.lambdas.size(); ++k) {
+    double paper = NAN;
+    if (s.paper)
+      for (size_t q = 0; q < s.paper->lambdas.size(); ++q)
+        if (std::abs(s.paper->lambdas[q] - c.lambdas[k]) < 1e-12) paper = s.paper->dy_mm[q];
+    o << "  " << std::setw(6) << f(c.lambdas[k], 2) << "   " << std::setw(8)
+      << f(c.dy_mm[k], 4) << "   " << std::setw(9)
+      << (std::isfinite(paper) ? f(paper, 3) : std::string("-")) << "   " << std::setw(9)
+      << f(100 * c.ratios[k], 2) << "%   "
+      << (std::isfinite(paper) ? f(100 * (c.dy_mm[k] / paper - 1), 2) + "%" : std::string("-"))
+      << "\n";
+  }
+  o << "  fit d/d_a = a lambda^b: a = " << f(c.fit.a, 4) << ", b = " << f(c.fit.b, 3)
+    << ", R^2 = " << f(c.fit.r2, 4) << ", lambda* = " << f(c.lambda_star_fit, 4)
+    << " (root find: " << f(c.lambda_star_root, 4) << ")";
+  if (s.paper && s.paper->fit_a)
+    o << "\n  paper:                 a = " << f(*s.paper->fit_a, 4)
+      << ", b = " << f(s.paper->fit_b.value_or(NAN), 3)
+      << ", R^2 = " << f(s.paper->fit_r2.value_or(NAN), 4)
+      << ", lambda* = " << f(s.paper->lambda_star.value_or(NAN), 4);
+  o << "\n";
+  return o.str();
+}
+
+}  // namespace bbm::compare

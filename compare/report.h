@@ -1,0 +1,40 @@
+// Output helpers: atomic file writes and JSON shapes shared by the commands.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "cases/scene.h"
+#include "dem/calibrate.h"
+#include "dem/model.h"
+
+namespace bbm::compare {
+
+// Write `content` to `path` through a temporary file in the same folder and a rename, so a
+// reader never sees a half-written file. Throws InputError naming the path if it cannot.
+void write_file_atomic(const std::string& path, const std::string& content);
+
+// Create `dir` (and parents) or throw InputError("--out", dir, reason).
+void ensure_dir(const std::string& dir);
+
+// Replace non-finite numbers by null so no NaN or Inf ever reaches a JSON file; callers check
+// for them first and fail loudly, this is the last guard.
+nlohmann::json finite_or_null(double v);
+
+// The DESIGN.md results.json object of one DEM run.
+nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::Result& r);
+
+// The calibrate command's JSON object.
+nlohmann::json calibration_json(const Scene& s, const dem::Calibration& c);
+
+// Table 1 / Table 2 of the paper, ours beside theirs, as Markdown and compact terminal text.
+struct CalibrationCheck {
+  bool checked = false;  // the scene has a tolerance and Table 1 values
+  bool pass = true;
+  double worst_rel = 0.0;  // largest |ours - paper| / paper over Table 1 entries
+};
+CalibrationCheck check_calibration(const Scene& s, const dem::Calibration& c);
+std::string calibration_table_md(const Scene& s, const dem::Calibration& c);
+std::string calibration_table_text(const Scene& s, const dem::Calibration& c);
+
+}  // namespace bbm::compare

@@ -1,0 +1,362 @@
+#include "dem/model.h"
+
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include "dem/beam.h"
+#include "dem/metrics.h"
+
+namespace bbm::dem {
+
+namespace {
+
+std::string where(const Particles& p, int k) {
+  std::ostringstream s;
+  s << "particle " << k << " at (" << p.x[k] << ", " << p.y[k] << ")";
+  return s.str();
+}
+
+// Holds of each support kind, for DOFs (u_x, u_y, rotation).
+std::array<bool, 3> holds(SupportKind k) {
+  switch (k) {
+    case SupportKind::fixed: return {true, true, true};
+    case SupportKind::pinned: return {true, true, false};
+    case SupportKind::roller_x: return {false, true, false};
+    case SupportKind::roller_y: return {true, false, false};
+    case SupportKind::none: break;
+  }
+  return {false, false, false};
+}
+
+// Tributary length of each particle along an edge [0, L]: from the midpoint with its previous
+// neighbour (or the edge start) to the midpoint with its next one (or the edge end). They add up
+// to L, so a uniform line load q gives nodal forces adding up to q L.
+std::vector<double> tributary(const std::vector<double>& t, double L) {
+  const size_t n = t.size();
+  std::vector<double> w(n);
+  for (size_t k = 0; k < n; ++k) {
+    const double a = k == 0 ? 0.0 : 0.5 * (t[k - 1] + t[k]);
+    const double b = k + 1 == n ? L : 0.5 * (t[k] + t[k + 1]);
+    w[k] = b - a;
+  }
+  return w;
+}
+
+// Local end forces f_l = K_l T u_e of bond b (forces the nodes exert on the bond).
+inline void bond_local_forces(const Model& m, int b, const double* u, double fl[6]) {
+  const Bonds& B = m.bonds;
+  const int i = B.i[b], j = B.j[b];
+  const double c = B.c[b], s = B.s[b], l = B.l[b], E = m.young;
+  const double ui = c * u[3 * i] + s * u[3 * i + 1], vi = -s * u[3 * i] + c * u[3 * i + 1];
+  const double uj = c * u[3 * j] + s * u[3 * j + 1], vj = -s * u[3 * j] + c * u[3 * j + 1];
+  const double ti = u[3 * i + 2], tj = u[3 * j + 2];
+  const double a = E * B.A[b] / l, EI = E * B.I[b];
+  const double c12 = 12 * EI / (l * l * l), c6 = 6 * EI / (l * l), c4 = 4 * EI / l,
+               c2 = 2 * EI / l;
+  // Rows of the local stiffness of dem/beam.h (eq. (6), corrected).
+  fl[0] = a * (ui - uj);
+  fl[3] = -fl[0];
+  fl[1] = c12 * (vi - vj) + c6 * (ti + tj);
+  fl[4] = -fl[1];
+  fl[2] = c6 * (vi - vj) + c4 * ti + c2 * tj;
+  fl[5] = c6 * (vi - vj) + c2 * ti + c4 * tj;
+}
+
+}  // namespace
+
+Model build_model(Particles particles, const BondList& list, const Scene& scene, double lambda) {
+  if (!(lambda > 0.0) || !std::isfinite(lambda))
+    throw InputError(scene.file, "dem.lambda", "must be > 0");
+  Model m;
+  m.particles = std::move(particles);
+  m.young = scene.material.young;
+  m.thickness = scene.geometry.thickness;
+  m.lambda = lambda;
+  m.density = scene.material.density;
+  m.material = scene.material;
+  const Particles& p = m.particles;
+  const int n = p.size();
+
+  Bonds& B = m.bonds;
+  const int nb = list.size();
+  B.i = list.i;
+  B.j = list.j;
+  for (auto* v : {&B.l, &B.c, &B.s, &B.A, &B.I, &B.h, &B.si, &B.sj}) v->resize(nb);
+  for (int b = 0; b < nb; ++b) {
+    const int i = B.i[b], j = B.j[b];
+    const double dx = p.x[j] - p.x[i], dy = p.y[j] - p.y[i], l = std::hypot(dx, dy);
+    if (!(l > 0.0)) throw MechanismError(where(p, i) + " and particle " +
+                                         std::to_string(j) + " coincide: a bond needs length");
+    B.l[b] = l;
+    B.c[b] = dx / l;
+    B.s[b] = dy / l;
+    const BeamSection sec = beam_section(p.r[i], p.r[j], lambda, m.thickness);
+    B.A[b] = sec.A;
+    B.I[b] = sec.I;
+    B.h[b] = sec.h;
+    // Contact point on the branch vector, dividing it in the ratio of the radii (at the touching
+    // point for discs in contact; across the gap in proportion otherwise).
+    B.si[b] = l * p.r[i] / (p.r[i] + p.r[j]);
+    B.sj[b] = l * p.r[j] / (p.r[i] + p.r[j]);
+  }
+
+  m.held.assign(3 * static_cast<size_t>(n), 0);
+  m.f_ext = Eigen::VectorXd::Zero(3 * n);
+  for (Edge e : kAllEdges) {
+    const auto& on = p.on(e);
+    const std::array<bool, 3> h = holds(scene.support(e));
+    for (int k : on)
+      for (int d = 0; d < 3; ++d)
+        if (h[d]) m.held[3 * k + d] = 1;
+    const EdgeLoad& load = scene.load(e);
+    if (!load.present || on.empty()) continue;
+    const bool vertical = e == Edge::left || e == Edge::right;
+    std::vector<double> t;
+    for (int k : on) t.push_back(vertical ? p.y[k] : p.x[k]);
+    const std::vector<double> w = tributary(t, scene.geometry.edge_length(e));
+    for (size_t q = 0; q < on.size(); ++q) {
+      m.f_ext[3 * on[q]] += load.line_load.x * w[q];
+      m.f_ext[3 * on[q] + 1] += load.line_load.y * w[q];
+    }
+  }
+  check_mechanisms(m);
+  return m;
+}
+
+Model build_model(const Scene& scene, double lambda) {
+  try {
+    Particles p = make_packing(scene.dem.packing, scene.geometry, scene.dem.spacing,
+                               scene.dem.small_radius);
+    const BondList bonds = detect_bonds(p, scene.dem.bond_tolerance);
+    return build_model(std::move(p), bonds, scene, lambda);
+  } catch (const InputError& e) {
+    if (!e.file().empty()) throw;
+    throw InputError(scene.file, e.key(), e.reason());
+  } catch (const MechanismError& e) {
+    throw MechanismError(scene.file + ": " + e.what());
+  }
+}
+
+void check_mechanisms(const Model& m) {
+  const Particles& p = m.particles;
+  const int n = p.size();
+  if (n == 0) throw MechanismError("the packing has no particles");
+  std::vector<int> degree(n, 0);
+  for (int b = 0; b < m.bonds.size(); ++b) {
+    ++degree[m.bonds.i[b]];
+    ++degree[m.bonds.j[b]];
+  }
+  std::vector<int> lonely;
+  for (int k = 0; k < n; ++k)
+    if (degree[k] == 0) lonely.push_back(k);
+  if (!lonely.empty()) {
+    std::string msg = std::to_string(lonely.size()) + " unbonded particle(s), first " +
+                      where(p, lonely[0]) +
+                      ": an unbonded particle is a mechanism (check dem.spacing and "
+                      "dem.bond_tolerance)";
+    throw MechanismError(msg);
+  }
+
+  // Clusters by union-find over the bonds.
+  std::vector<int> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  auto find = [&](int a) {
+    while (parent[a] != a) a = parent[a] = parent[parent[a]];
+    return a;
+  };
+  for (int b = 0; b < m.bonds.size(); ++b) parent[find(m.bonds.i[b])] = find(m.bonds.j[b]);
+
+  // Per cluster, the Gram matrix of the held DOFs' rows in the rigid-mode basis
+  // (t_x, t_y, theta * L): u_x = t_x - theta y, u_y = t_y + theta x, rotation = theta.
+  double L = 0.0;
+  for (int k = 0; k < n; ++k) L = std::max({L, std::abs(p.x[k]), std::abs(p.y[k])});
+  if (L == 0.0) L = 1.0;
+  std::map<int, Eigen::Matrix3d> gram;
+  std::map<int, int> members;
+  for (int k = 0; k < n; ++k) {
+    const int root = find(k);
+    auto [it, fresh] = gram.try_emplace(root, Eigen::Matrix3d::Zero());
+    ++members[root];
+    const Eigen::Vector3d rows[3] = {{1.0, 0.0, -p.y[k] / L}, {0.0, 1.0, p.x[k] / L},
+                                     {0.0, 0.0, 1.0}};
+    for (int d = 0; d < 3; ++d)
+      if (m.held[3 * k + d]) it->second += rows[d] * rows[d].transpose();
+  }
+  for (const auto& [root, G] : gram) {
+    const std::string cluster = members.size() == 1
+                                    ? std::string("the body")
+                                    : "the cluster of " + std::to_string(members[root]) +
+                                          " particle(s) containing " + where(p, root);
+    if (G.trace() == 0.0) throw MechanismError(cluster + " has no support");
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(G);
+    if (es.eigenvalues()(0) <= 1e-12 * es.eigenvalues()(2)) {
+      const Eigen::Vector3d mode = es.eigenvectors().col(0);
+      const char* names[3] = {"translation in x", "translation in y", "rotation"};
+      int dominant = 0;
+      mode.cwiseAbs().maxCoeff(&dominant);
+      throw MechanismError("the supports of " + cluster + " leave a free rigid-body mode (" +
+                           names[dominant] + ")");
+    }
+  }
+}
+
+Eigen::SparseMatrix<double> assemble_stiffness(const Model& m) {
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(36 * static_cast<size_t>(m.bonds.size()));
+  const Particles& p = m.particles;
+  for (int b = 0; b < m.bonds.size(); ++b) {
+    const int i = m.bonds.i[b], j = m.bonds.j[b];
+    const BeamSection sec{m.bonds.A[b], m.bonds.I[b], m.bonds.h[b]};
+    const Mat6 K = beam_stiffness_global(m.young, sec, p.x[i], p.y[i], p.x[j], p.y[j]);
+    const int dof[6] = {3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2};
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) trip.emplace_back(dof[r], dof[c], K(r, c));
+  }
+  Eigen::SparseMatrix<double> K(m.dofs(), m.dofs());
+  K.setFromTriplets(trip.begin(), trip.end());
+  return K;
+}
+
+void internal_forces(const Model& m, const Eigen::VectorXd& u, Eigen::VectorXd& f) {
+  f.setZero(m.dofs());
+  const Bonds& B = m.bonds;
+  for (int b = 0; b < B.size(); ++b) {
+    double fl[6];
+    bond_local_forces(m, b, u.data(), fl);
+    const double c = B.c[b], s = B.s[b];
+    const int i = B.i[b], j = B.j[b];
+    f[3 * i] += c * fl[0] - s * fl[1];
+    f[3 * i + 1] += s * fl[0] + c * fl[1];
+    f[3 * i + 2] += fl[2];
+    f[3 * j] += c * fl[3] - s * fl[4];
+    f[3 * j + 1] += s * fl[3] + c * fl[4];
+    f[3 * j + 2] += fl[5];
+  }
+}
+
+Eigen::VectorXd solve_static(const Model& m) {
+  const int n = m.dofs();
+  std::vector<int> reduced(n, -1);
+  int nf = 0;
+  for (int d = 0; d < n; ++d)
+    if (!m.held[d]) reduced[d] = nf++;
+
+  // Assemble the lower triangle of the free-free block directly from the bonds.
+  std::vector<Eigen::Triplet<double>> trip;
+  trip.reserve(21 * static_cast<size_t>(m.bonds.size()));
+  const Particles& p = m.particles;
+  for (int b = 0; b < m.bonds.size(); ++b) {
+    const int i = m.bonds.i[b], j = m.bonds.j[b];
+    const BeamSection sec{m.bonds.A[b], m.bonds.I[b], m.bonds.h[b]};
+    const Mat6 K = beam_stiffness_global(m.young, sec, p.x[i], p.y[i], p.x[j], p.y[j]);
+    const int dof[6] = {3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2};
+    for (int r = 0; r < 6; ++r) {
+      const int R = reduced[dof[r]];
+      if (R < 0) continue;
+      for (int c = 0; c < 6; ++c) {
+        const int C = reduced[dof[c]];
+        if (C >= 0 && C <= R) trip.emplace_back(R, C, K(r, c));
+      }
+    }
+  }
+  Eigen::SparseMatrix<double> K(nf, nf);
+  K.setFromTriplets(trip.begin(), trip.end());
+  Eigen::VectorXd rhs(nf);
+  for (int d = 0; d < n; ++d)
+    if (reduced[d] >= 0) rhs[reduced[d]] = m.f_ext[d];
+
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt(K);
+  if (ldlt.info() != Eigen::Success)
+    throw SolverError("static solve: the LDL^T factorisation of the stiffness failed "
+                      "(singular matrix: a mechanism the checks did not catch)");
+  const Eigen::VectorXd x = ldlt.solve(rhs);
+  const double rel = (K.selfadjointView<Eigen::Lower>() * x - rhs).norm() /
+                     std::max(rhs.norm(), 1e-300);
+  if (!x.allFinite() || !(rel < 1e-8)) {
+    std::ostringstream s;
+    s << "static solve: relative residual " << rel << " after LDL^T (expected < 1e-8)";
+    throw SolverError(s.str());
+  }
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
+  for (int d = 0; d < n; ++d)
+    if (reduced[d] >= 0) u[d] = x[reduced[d]];
+  return u;
+}
+
+Result post_process(const Model& m, const Eigen::VectorXd& u) {
+  Result r;
+  r.u = u;
+  const Bonds& B = m.bonds;
+  const Particles& p = m.particles;
+  const int nb = B.size(), n = p.size();
+  r.particles = n;
+  r.bond_count = nb;
+  BondState& bs = r.bonds;
+  for (auto* v : {&bs.N, &bs.V, &bs.Mi, &bs.Mj, &bs.sigma_max, &bs.sigma_min, &bs.tau})
+    v->resize(nb);
+  bs.broken.assign(nb, 0);
+  ParticleStress& ps = r.stress;
+  for (auto* v : {&ps.xx, &ps.xy, &ps.yx, &ps.yy}) v->assign(n, 0.0);
+
+  const Material& mat = m.material;
+  for (int b = 0; b < nb; ++b) {
+    double fl[6];
+    bond_local_forces(m, b, u.data(), fl);
+    // Section forces: tension positive; V and the end moments as the nodes act on the bond.
+    bs.N[b] = -fl[0];
+    bs.V[b] = fl[1];
+    bs.Mi[b] = fl[2];
+    bs.Mj[b] = fl[5];
+    // Eq. (7): the moment is linear along the bond, so its largest magnitude is at an end.
+    const double M = std::max(std::abs(fl[2]), std::abs(fl[5]));
+    const double bend = M * B.h[b] / (2.0 * B.I[b]);
+    bs.sigma_max[b] = bs.N[b] / B.A[b] + bend;
+    bs.sigma_min[b] = bs.N[b] / B.A[b] - bend;
+    // Eq. (8): peak shear stress of a rectangular section, 3 V / (2 A).
+    bs.tau[b] = 1.5 * std::abs(bs.V[b]) / B.A[b];
+    bs.broken[b] = (mat.tensile_strength && bs.sigma_max[b] > *mat.tensile_strength) ||
+                   (mat.compressive_strength && -bs.sigma_min[b] > *mat.compressive_strength) ||
+                   (mat.shear_strength && bs.tau[b] > *mat.shear_strength);
+
+    // Eq. (10): force of the bond on each particle (minus what the node exerts on the bond)
+    // times the vector from the particle's centre to the contact point.
+    const double c = B.c[b], s = B.s[b];
+    const int i = B.i[b], j = B.j[b];
+    const double Fi[2] = {-(c * fl[0] - s * fl[1]), -(s * fl[0] + c * fl[1])};
+    const double Fj[2] = {-(c * fl[3] - s * fl[4]), -(s * fl[3] + c * fl[4])};
+    const double si[2] = {B.si[b] * c, B.si[b] * s};
+    const double sj[2] = {-B.sj[b] * c, -B.sj[b] * s};
+    ps.xx[i] += si[0] * Fi[0];
+    ps.xy[i] += si[0] * Fi[1];
+    ps.yx[i] += si[1] * Fi[0];
+    ps.yy[i] += si[1] * Fi[1];
+    ps.xx[j] += sj[0] * Fj[0];
+    ps.xy[j] += sj[0] * Fj[1];
+    ps.yx[j] += sj[1] * Fj[0];
+    ps.yy[j] += sj[1] * Fj[1];
+  }
+  for (int k = 0; k < n; ++k) {
+    const double V = M_PI * p.r[k] * p.r[k] * m.thickness;  // V_p of eq. (10)
+    ps.xx[k] /= V;
+    ps.xy[k] /= V;
+    ps.yx[k] /= V;
+    ps.yy[k] /= V;
+  }
+  r.metrics = compute_metrics(m, r);
+  return r;
+}
+
+Result run_static(const Scene& scene, double lambda) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Model m = build_model(scene, lambda);
+  const Eigen::VectorXd u = solve_static(m);
+  Result r = post_process(m, u);
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace bbm::dem

@@ -1,0 +1,87 @@
+// DEM-BBM model: particles, beam bonds with their per-bond constants, supports and loads, and
+// the static solve with its post-processing (bond forces, eqs. (7)(8); particle stress, eq. (10)).
+//
+// DOFs: particle k owns global DOFs 3k (u_x), 3k+1 (u_y), 3k+2 (rotation, counter-clockwise).
+#pragma once
+
+#include <Eigen/Dense>
+#include <Eigen/Sparse>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "cases/scene.h"
+#include "dem/packing.h"
+
+namespace bbm::dem {
+
+// Per-bond constants, precomputed once (structure of arrays).
+struct Bonds {
+  std::vector<int32_t> i, j;
+  std::vector<double> l, c, s;  // length, direction cosines (from i to j)
+  std::vector<double> A, I, h;  // section (eq. (6) row)
+  std::vector<double> si, sj;   // distance from centre i (j) to the contact point on the bond
+  int size() const { return static_cast<int>(i.size()); }
+};
+
+struct Model {
+  Particles particles;
+  Bonds bonds;
+  double young = 0.0, thickness = 0.0, lambda = 0.0, density = 0.0;
+  Material material;                 // strengths for the breakage flag
+  std::vector<uint8_t> held;         // 3 per particle: 1 if the DOF is held by a support
+  Eigen::VectorXd f_ext;             // 3 per particle: external nodal loads [N, N, N m]
+
+  int dofs() const { return 3 * particles.size(); }
+};
+
+// Build the model of a scene for one lambda: packing, bonds, supports, loads (by tributary
+// length along each edge). Throws InputError for bad geometry, MechanismError when the model
+// cannot carry load (see check_mechanisms).
+Model build_model(const Scene& scene, double lambda);
+
+// Build from a given packing and bond list (for hand-made packings and tests).
+Model build_model(Particles particles, const BondList& bonds, const Scene& scene, double lambda);
+
+// Throw MechanismError if some particle has no bond, some bonded cluster has no support, or the
+// supports of a cluster leave one of its rigid-body modes free. A connected frame with rigid
+// joints has no internal mechanism, so these are all the ways K can be singular.
+void check_mechanisms(const Model& m);
+
+// Assemble the global stiffness (all DOFs, including held ones).
+Eigen::SparseMatrix<double> assemble_stiffness(const Model& m);
+
+// Internal (elastic) nodal forces K u, computed bond by bond without assembling K.
+void internal_forces(const Model& m, const Eigen::VectorXd& u, Eigen::VectorXd& f);
+
+struct BondState {
+  // Per bond: normal force N (tension > 0), shear V, end moments M_i, M_j (counter-clockwise,
+  // acting on the bond), and the stresses of eqs. (7)(8).
+  std::vector<double> N, V, Mi, Mj, sigma_max, sigma_min, tau;
+  std::vector<uint8_t> broken;  // stress beyond an allowable value of the scene's material
+};
+
+struct ParticleStress {  // eq. (10), full 2x2 tensor sigma_ab = (1/V_p) sum s_a F_b
+  std::vector<double> xx, xy, yx, yy;
+  double txy(int k) const { return 0.5 * (xy[k] + yx[k]); }
+};
+
+struct Result {
+  Eigen::VectorXd u;  // 3 per particle
+  BondState bonds;
+  ParticleStress stress;
+  std::map<std::string, double> metrics;
+  double wall_s = 0.0;
+  int particles = 0, bond_count = 0;
+};
+
+// Static equilibrium K u = f with supports eliminated (sparse LDL^T).
+Eigen::VectorXd solve_static(const Model& m);
+
+// Bond forces, stresses, breakage flags, particle stresses and metrics of a displacement field.
+Result post_process(const Model& m, const Eigen::VectorXd& u);
+
+// build_model + check + solve_static + post_process, timed.
+Result run_static(const Scene& scene, double lambda);
+
+}  // namespace bbm::dem

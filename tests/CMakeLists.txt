@@ -1,0 +1,30 @@
+# GoogleTest through ctest. Labels: unit (fast, closed forms and invariants), accuracy (the
+# paper's tables and accuracy gates), slow (long or MPI runs).
+find_package(MPI COMPONENTS CXX QUIET)
+
+add_library(bbm_test_main STATIC test_main.cc)
+target_link_libraries(bbm_test_main PUBLIC GTest::gtest)
+if(MPI_CXX_FOUND)
+  target_link_libraries(bbm_test_main PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(bbm_test_main PRIVATE BBM_WITH_MPI=1)
+endif()
+
+include(GoogleTest)
+
+# bbm_add_test(NAME LABEL SOURCES...): one executable, each TEST() a ctest entry with LABEL.
+function(bbm_add_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE bbm_compare bbm_test_main)
+  target_compile_definitions(${name} PRIVATE
+    BBM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BBM_CLI="$<TARGET_FILE:bbm>")
+  add_dependencies(${name} bbm)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+bbm_add_test(test_unit unit
+  test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc)
+bbm_add_test(test_accuracy accuracy test_tables.cc)
+
+# Benchmarks (Google Benchmark; run with `make bench`, Release build).
+add_executable(bench_dem bench_dem.cc)
+target_link_libraries(bench_dem PRIVATE bbm_dem benchmark::benchmark)

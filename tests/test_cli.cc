@@ -1,0 +1,118 @@
+// The CLI as a user meets it: exit codes, one-line errors, files written whole.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+
+// Run the bbm binary with arguments (a shell-quoted string), capturing stdout and stderr.
+Outcome bbm(const std::string& args) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_cli_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string o = (dir / "out").string(), e = (dir / "err").string();
+  const std::string cmd = std::string(BBM_CLI) + " " + args + " >" + o + " 2>" + e;
+  const int status = std::system(cmd.c_str());
+  Outcome r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  auto slurp = [](const std::string& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  r.out = slurp(o);
+  r.err = slurp(e);
+  return r;
+}
+
+const std::string kCases = BBM_SOURCE_DIR "/cases";
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST(Cli, HelpExitsZero) {
+  EXPECT_EQ(bbm("--help").code, 0);
+  EXPECT_EQ(bbm("run --help").code, 0);
+}
+
+TEST(Cli, MissingSceneFileIsOneLineExit2) {
+  const Outcome r = bbm("run /nonexistent/scene.toml");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("/nonexistent/scene.toml"), std::string::npos) << r.err;
+}
+
+TEST(Cli, BadSetIsOneLineExit2) {
+  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --set material.young=-1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("material.young"), std::string::npos) << r.err;
+  const Outcome s = bbm("run " + kCases + "/fixed_beam.toml --set nonsense");
+  EXPECT_EQ(s.code, 2);
+  EXPECT_EQ(lines(s.err), 1) << s.err;
+}
+
+TEST(Cli, SpacingThatDoesNotDivideTheBodyIsExit2) {
+  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --set dem.spacing=0.07");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("dem.spacing"), std::string::npos) << r.err;
+}
+
+TEST(Cli, BadLambdasIsExit2) {
+  const Outcome r = bbm("calibrate " + kCases + "/axial_mesh1.toml --lambdas 1.0,x");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--lambdas"), std::string::npos) << r.err;
+}
+
+// run --json writes the DESIGN.md shape; nothing but the final file is left behind.
+TEST(Cli, RunWritesResultsJson) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_run_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::string json = (dir / "r.json").string();
+  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --quiet --json " + json);
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(json);
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_TRUE(j.is_array());
+  ASSERT_EQ(j.size(), 1u);
+  EXPECT_EQ(j[0]["case"], "fixed_beam");
+  for (const char* k : {"uy_max_mm", "sx_max_mpa", "sx_min_mpa", "txy_abs_mpa"})
+    EXPECT_TRUE(j[0]["dem"]["metrics"][k].is_number()) << k;
+  EXPECT_GT(j[0]["dem"]["particles"].get<int>(), 1000);
+  EXPECT_GT(j[0]["dem"]["bonds"].get<int>(), 1000);
+  EXPECT_TRUE(j[0]["dem"]["wall_s"].is_number());
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);  // no temporary left over
+}
+
+// calibrate --json: the shape, and mesh 1's exact law d/d_a = (10/11) / lambda gives
+// b = -1, a = 10/11 and lambda* = 10/11 (derived by hand, PAPER_NOTES).
+TEST(Cli, CalibrateJsonShapeAndMesh1Law) {
+  const fs::path json = fs::temp_directory_path() / ("bbm_cal_" + std::to_string(::getpid()) +
+                                                     ".json");
+  const Outcome r = bbm("calibrate " + kCases + "/axial_mesh1.toml --quiet --lambdas " +
+                        "1.0,0.85,0.7,0.5 --json " + json.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(json);
+  const auto j = nlohmann::json::parse(in);
+  for (const char* k : {"case", "packing", "lambdas", "ratios", "fit", "lambda_star_fit",
+                        "lambda_star_root"})
+    EXPECT_TRUE(j.contains(k)) << k;
+  EXPECT_NEAR(j["fit"]["b"].get<double>(), -1.0, 1e-9);
+  EXPECT_NEAR(j["fit"]["a"].get<double>(), 10.0 / 11.0, 1e-9);
+  EXPECT_NEAR(j["fit"]["r2"].get<double>(), 1.0, 1e-12);
+  EXPECT_NEAR(j["lambda_star_fit"].get<double>(), 10.0 / 11.0, 1e-9);
+  EXPECT_NEAR(j["lambda_star_root"].get<double>(), 10.0 / 11.0, 1e-8);
+}
