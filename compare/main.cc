@@ -6,9 +6,11 @@
 #include <iostream>
 
 #include "compare/commands.h"
+#include "dem/alloc_tuning.h"
 
 int main(int argc, char** argv) {
   using namespace bbm;
+  tune_allocator_for_repeated_solves();
   CLI::App app{"bbm: DEM-BBM vs FEM verification suite (Varga & Cermak 2023)"};
   app.require_subcommand(1);
   std::vector<std::string> sets;

@@ -85,6 +85,8 @@ Model build_model(Particles particles, const BondList& list, const Scene& scene,
   const int nb = list.size();
   B.i = list.i;
   B.j = list.j;
+  for (int b = 0; b < nb; ++b)  // the assembly relies on i < j
+    if (B.i[b] > B.j[b]) std::swap(B.i[b], B.j[b]);
   for (auto* v : {&B.l, &B.c, &B.s, &B.A, &B.I, &B.h, &B.si, &B.sj}) v->resize(nb);
   for (int b = 0; b < nb; ++b) {
     const int i = B.i[b], j = B.j[b];
@@ -238,33 +240,91 @@ void internal_forces(const Model& m, const Eigen::VectorXd& u, Eigen::VectorXd& 
   }
 }
 
+// The lower triangle of the free-free block of K, assembled straight into compressed columns.
+// The pattern is the particle adjacency (each particle with itself and its bonded neighbours),
+// 3 x 3 DOFs per pair; a held DOF has neither row nor column. Assembling in place instead of
+// through triplets keeps the memory touched small, which matters on machines where a fresh page
+// costs microseconds.
+static Eigen::SparseMatrix<double> assemble_free_lower(const Model& m,
+                                                       const std::vector<int>& reduced, int nf) {
+  const Particles& p = m.particles;
+  const Bonds& B = m.bonds;
+  const int n = p.size();
+  // Forward neighbours (higher index) of every particle, sorted: CSR over particles.
+  std::vector<int> start(n + 1, 0);
+  for (int b = 0; b < B.size(); ++b) ++start[B.i[b] + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  std::vector<int> nb(B.size());
+  {
+    std::vector<int> fill(start.begin(), start.end() - 1);
+    for (int b = 0; b < B.size(); ++b) nb[fill[B.i[b]]++] = B.j[b];
+  }
+  for (int k = 0; k < n; ++k) std::sort(nb.begin() + start[k], nb.begin() + start[k + 1]);
+
+  // Column pointers: column (k, d) holds rows (k, e >= d) and (q, e) for forward neighbours q.
+  Eigen::SparseMatrix<double> K(nf, nf);
+  std::vector<int> col_of(3 * static_cast<size_t>(n), -1);  // first entry of column (k, d)
+  std::vector<int> outer(nf + 1, 0);
+  int nnz = 0;
+  for (int k = 0; k < n; ++k)
+    for (int d = 0; d < 3; ++d) {
+      const int C = reduced[3 * k + d];
+      if (C < 0) continue;
+      outer[C] = nnz;
+      col_of[3 * k + d] = nnz;
+      for (int e = d; e < 3; ++e) nnz += reduced[3 * k + e] >= 0;
+      for (int s = start[k]; s < start[k + 1]; ++s)
+        for (int e = 0; e < 3; ++e) nnz += reduced[3 * nb[s] + e] >= 0;
+    }
+  outer[nf] = nnz;
+  K.resizeNonZeros(nnz);
+  int* inner = K.innerIndexPtr();
+  double* val = K.valuePtr();
+  std::copy(outer.begin(), outer.end(), K.outerIndexPtr());
+  // Row indices, in the same order as the counting above (ascending: reduced numbering
+  // follows particle order).
+  for (int k = 0; k < n; ++k)
+    for (int d = 0; d < 3; ++d) {
+      int at = col_of[3 * k + d];
+      if (at < 0) continue;
+      for (int e = d; e < 3; ++e)
+        if (reduced[3 * k + e] >= 0) inner[at++] = reduced[3 * k + e];
+      for (int s = start[k]; s < start[k + 1]; ++s)
+        for (int e = 0; e < 3; ++e)
+          if (reduced[3 * nb[s] + e] >= 0) inner[at++] = reduced[3 * nb[s] + e];
+    }
+  std::fill(val, val + nnz, 0.0);
+  // Position of row (q, e) in column (k, d), found by a search of that column's rows.
+  auto add = [&](int k, int d, int q, int e, double v) {
+    const int C = reduced[3 * k + d], R = reduced[3 * q + e];
+    if (C < 0 || R < 0) return;
+    const int* first = inner + outer[C];
+    const int* last = inner + outer[C + 1];
+    val[std::lower_bound(first, last, R) - inner] += v;
+  };
+  for (int b = 0; b < B.size(); ++b) {
+    const int i = B.i[b], j = B.j[b];
+    const BeamSection sec{B.A[b], B.I[b], B.h[b]};
+    const Mat6 Ke = beam_stiffness_global(m.young, sec, p.x[i], p.y[i], p.x[j], p.y[j]);
+    for (int d = 0; d < 3; ++d)
+      for (int e = 0; e < 3; ++e) {
+        if (e >= d) {
+          add(i, d, i, e, Ke(e, d));
+          add(j, d, j, e, Ke(3 + e, 3 + d));
+        }
+        add(i, d, j, e, Ke(3 + e, d));  // i < j: the (j, i) block is below the diagonal
+      }
+  }
+  return K;
+}
+
 Eigen::VectorXd solve_static(const Model& m) {
   const int n = m.dofs();
   std::vector<int> reduced(n, -1);
   int nf = 0;
   for (int d = 0; d < n; ++d)
     if (!m.held[d]) reduced[d] = nf++;
-
-  // Assemble the lower triangle of the free-free block directly from the bonds.
-  std::vector<Eigen::Triplet<double>> trip;
-  trip.reserve(21 * static_cast<size_t>(m.bonds.size()));
-  const Particles& p = m.particles;
-  for (int b = 0; b < m.bonds.size(); ++b) {
-    const int i = m.bonds.i[b], j = m.bonds.j[b];
-    const BeamSection sec{m.bonds.A[b], m.bonds.I[b], m.bonds.h[b]};
-    const Mat6 K = beam_stiffness_global(m.young, sec, p.x[i], p.y[i], p.x[j], p.y[j]);
-    const int dof[6] = {3 * i, 3 * i + 1, 3 * i + 2, 3 * j, 3 * j + 1, 3 * j + 2};
-    for (int r = 0; r < 6; ++r) {
-      const int R = reduced[dof[r]];
-      if (R < 0) continue;
-      for (int c = 0; c < 6; ++c) {
-        const int C = reduced[dof[c]];
-        if (C >= 0 && C <= R) trip.emplace_back(R, C, K(r, c));
-      }
-    }
-  }
-  Eigen::SparseMatrix<double> K(nf, nf);
-  K.setFromTriplets(trip.begin(), trip.end());
+  const Eigen::SparseMatrix<double> K = assemble_free_lower(m, reduced, nf);
   Eigen::VectorXd rhs(nf);
   for (int d = 0; d < n; ++d)
     if (reduced[d] >= 0) rhs[reduced[d]] = m.f_ext[d];

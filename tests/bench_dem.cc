@@ -1,1 +1,78 @@
-int main(){}
+// DEM benchmarks (Google Benchmark; build Release, run `make bench` or build/bin/bench_dem).
+// Targets (issue 2): static fixed_beam (~1.3k particles) <= 20 ms, with spacing 0.025 m
+// (~20k particles) <= 1 s; bond detection for 10^6 particles <= 1 s.
+#include <benchmark/benchmark.h>
+
+#include "dem/alloc_tuning.h"
+#include "dem/model.h"
+
+using namespace bbm;
+using namespace bbm::dem;
+
+namespace {
+
+Scene fixed_beam(double spacing) {
+  Scene s;
+  s.file = "fixed_beam";
+  s.geometry = {6.0, 1.0, 1.0};
+  s.material.young = 30e9;
+  s.material.poisson = 0.25;
+  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
+  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
+  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
+  s.dem.packing = Packing::square_centered;
+  s.dem.spacing = spacing;
+  s.dem.lambdas = {0.715};
+  return s;
+}
+
+// The whole static pipeline: packing, bonds, model, mechanism checks, assembly,
+// factorisation, solve, bond and particle stresses, metrics.
+void BM_StaticFixedBeam(benchmark::State& st) {
+  const Scene s = fixed_beam(st.range(0) * 1e-3);
+  int particles = 0;
+  for (auto _ : st) {
+    const Result r = run_static(s, 0.715);
+    particles = r.particles;
+    benchmark::DoNotOptimize(r.metrics);
+  }
+  st.counters["particles"] = particles;
+}
+BENCHMARK(BM_StaticFixedBeam)->Arg(100)->Arg(25)->Unit(benchmark::kMillisecond);
+
+// Only the solve (assembly of the free-free block, LDL^T, back-substitution).
+void BM_SolveOnlyFixedBeam(benchmark::State& st) {
+  const Model m = build_model(fixed_beam(st.range(0) * 1e-3), 0.715);
+  for (auto _ : st) benchmark::DoNotOptimize(solve_static(m));
+  st.counters["dofs"] = m.dofs();
+}
+BENCHMARK(BM_SolveOnlyFixedBeam)->Arg(100)->Arg(25)->Unit(benchmark::kMillisecond);
+
+// Bond detection on a square_centered-like packing of 10^6 discs (a 707 x 707 grid
+// plus centre discs would be 10^6 discs; a hexagonal packing of 10^6 discs is used).
+void BM_BondDetection(benchmark::State& st) {
+  const double spacing = 0.01;
+  const int target = static_cast<int>(st.range(0));
+  const double side = std::sqrt(target * spacing * spacing * std::sqrt(3.0) / 2.0);
+  const double width = std::round(side / spacing) * spacing;
+  const Particles p = make_packing(Packing::hexagonal, {width, side, 1.0}, spacing);
+  size_t bonds = 0;
+  for (auto _ : st) {
+    const BondList b = detect_bonds(p, 0.02);
+    bonds = b.i.size();
+    benchmark::DoNotOptimize(b.i.data());
+  }
+  st.counters["particles"] = p.size();
+  st.counters["bonds"] = static_cast<double>(bonds);
+}
+BENCHMARK(BM_BondDetection)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  bbm::tune_allocator_for_repeated_solves();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
