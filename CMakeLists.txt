@@ -22,6 +22,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(Threads REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(VTK 9 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
 
 add_compile_options(-Wall -Wextra)
 
@@ -31,8 +33,10 @@ target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
 
 # dem: the DEM-BBM solver (Eigen only).
-add_library(bbm_dem dem/packing.cc dem/model.cc dem/metrics.cc dem/calibrate.cc)
-target_link_libraries(bbm_dem PUBLIC bbm_scene Eigen3::Eigen)
+add_library(bbm_dem dem/packing.cc dem/model.cc dem/metrics.cc dem/calibrate.cc dem/explicit.cc
+  dem/vtk_output.cc dem/run.cc)
+target_link_libraries(bbm_dem PUBLIC bbm_scene Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 
 # compare: what is asked of the solvers, reports; and the CLI.
 add_library(bbm_compare compare/report.cc compare/commands.cc)

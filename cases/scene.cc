@@ -445,8 +445,12 @@ Scene parse_scene(const std::string& text, const std::string& file,
         "bond_tolerance", 0.02, [](double v) { return v >= 0.0 && v <= 0.2; }, "in [0, 0.2]");
     s.dem.small_radius = d.number(
         "small_radius", 0.4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
+    s.dem.integrator = d.choice<DemIntegrator>(
+        "integrator", DemIntegrator::central_difference,
+        {{"central_difference", DemIntegrator::central_difference},
+         {"printed", DemIntegrator::printed}});
     s.dem.dt_factor = d.number(
-        "dt_factor", 0.5, [](double v) { return v > 0.0 && v < 1.0; },
+        "dt_factor", 0.9, [](double v) { return v > 0.0 && v < 1.0; },
         "in (0, 1): a time step at or above the critical one is unstable");
     s.dem.residual_tol = d.number(
         "residual_tol", 1e-6, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");

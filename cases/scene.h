@@ -31,6 +31,9 @@ const char* packing_name(Packing p);
 enum class DemSolver { static_solve, explicit_dynamics };
 const char* dem_solver_name(DemSolver s);
 
+// Explicit scheme: central differences (velocity Verlet) or eqs. (2)-(4) as printed.
+enum class DemIntegrator { central_difference, printed };
+
 struct Vec2 {
   double x = 0.0, y = 0.0;
 };
@@ -66,7 +69,8 @@ struct DemSettings {
   DemSolver solver = DemSolver::static_solve;
   double bond_tolerance = 0.02;  // bond if distance <= (1 + tol) (r1 + r2)
   double small_radius = 0.4;     // square_centered: centre-disc radius / r (PAPER_NOTES)
-  double dt_factor = 0.5;        // explicit: dt = dt_factor * dt_crit
+  DemIntegrator integrator = DemIntegrator::central_difference;
+  double dt_factor = 0.9;        // explicit: dt = dt_factor * dt_crit
   double residual_tol = 1e-6;    // explicit: stop when |out-of-balance| / |load| below this
   long max_steps = 2000000;      // explicit: step cap
   double lambda() const { return lambdas.front(); }

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -12,6 +13,7 @@
 #include "compare/report.h"
 #include "dem/calibrate.h"
 #include "dem/model.h"
+#include "dem/run.h"
 
 namespace bbm::compare {
 
@@ -57,9 +59,39 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   const Scene s = load_scene(o.scene, o.sets);
   nlohmann::json all = nlohmann::json::array();
   for (double lam : s.dem.lambdas) {
-    const dem::Result r = dem::run_static(s, lam);
+    dem::DemRunOptions ro;
+    ro.threads = o.threads;
+    ro.frame_every = o.frame_every;
+    if (!o.out_dir.empty()) {
+      ensure_dir(o.out_dir);
+      ro.vtk_dir = o.out_dir;
+      ro.vtk_prefix = "dem_" + s.name + (s.dem.lambdas.size() > 1 ? "_lambda" + fixed(lam, 3) : "");
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    auto last = t0;
+    if (!o.quiet)
+      ro.progress = [&](long step, double res) {
+        const auto now = std::chrono::steady_clock::now();
+        if (std::chrono::duration<double>(now - last).count() < 1.0) return;
+        last = now;
+        const double el = std::chrono::duration<double>(now - t0).count();
+        std::cerr << "  explicit: step " << step << ", residual " << std::scientific
+                  << std::setprecision(2) << res << std::defaultfloat << ", "
+                  << static_cast<long>(step / el) << " steps/s\n";
+      };
+    const dem::DemRun run = dem::run_dem(s, lam, ro);
+    const dem::Result& r = run.result;
     check_finite(s, r.metrics);
-    all.push_back(dem_result_json(s, lam, r));
+    all.push_back(dem_result_json(s, lam, run));
+    if (!o.quiet && run.explicit_details) {
+      const auto& e = *run.explicit_details;
+      out << "  explicit " << dem::integrator_name(e.scheme) << ": " << e.stats.steps
+          << " steps (spectrum allows " << std::lround(dem::optimal_steps(
+                 e.spectrum.omega_min, e.spectrum.omega_max, s.dem.residual_tol))
+          << "), dt = " << e.dt << " s = " << s.dem.dt_factor << " dt_crit, residual "
+          << e.stats.residual << ", " << fixed(e.stats.wall_s * 1e3, 1) << " ms integrating + "
+          << fixed(e.spectrum.wall_s * 1e3, 1) << " ms spectrum\n";
+    }
     if (!o.quiet) {
       out << s.name << "  DEM " << packing_name(s.dem.packing) << " spacing " << s.dem.spacing
           << " m, lambda " << lam << ": " << r.particles << " particles, " << r.bond_count
@@ -146,9 +178,10 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
         "sx_min_mpa | txy_abs_mpa | wall [ms] |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const Scene& s : scenes) {
     const double lam = s.dem.lambda();
-    const dem::Result r = dem::run_static(s, lam);
+    const dem::DemRun run = dem::run_dem(s, lam);
+    const dem::Result& r = run.result;
     check_finite(s, r.metrics);
-    results.push_back(dem_result_json(s, lam, r));
+    results.push_back(dem_result_json(s, lam, run));
     md << "| " << s.name << " | " << r.particles << " | " << r.bond_count << " | " << lam
        << " | " << fixed(r.metrics.at("uy_max_mm"), 4) << " | "
        << fixed(r.metrics.at("sx_max_mpa"), 3) << " | " << fixed(r.metrics.at("sx_min_mpa"), 3)

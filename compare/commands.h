@@ -18,6 +18,8 @@ struct RunOptions {
   std::string out_dir;  // empty: no folder output
   std::string json;     // empty: no JSON file
   bool quiet = false;
+  int threads = 1;
+  long frame_every = 0;  // explicit runs: a VTK frame every N steps (with --out)
 };
 int cmd_run(const RunOptions& o, std::ostream& out);
 

@@ -27,6 +27,11 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "folder for results.json (and VTK output)");
   run_cmd->add_option("--json", run.json, "write results.json here");
   run_cmd->add_flag("--quiet,-q", run.quiet, "print nothing but errors");
+  run_cmd->add_option("--threads", run.threads, "threads for the explicit kernel")
+      ->check(CLI::Range(1, 256));
+  run_cmd->add_option("--frame-every", run.frame_every,
+                      "explicit runs with --out: a VTK frame every N steps and a .pvd")
+      ->check(CLI::Range(0L, 1000000000L));
 
   compare::CalibrateOptions cal;
   std::string lambdas;

@@ -53,7 +53,8 @@ nlohmann::json metrics_json(const std::map<std::string, double>& m) {
 }
 }  // namespace
 
-nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::Result& r) {
+nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun& run) {
+  const dem::Result& r = run.result;
   nlohmann::json j;
   j["case"] = s.name;
   j["scene"] = s.file;
@@ -66,6 +67,36 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::Result&
               {"spacing", s.dem.spacing},
               {"lambda", lambda},
               {"solver", dem_solver_name(s.dem.solver)}};
+  if (run.explicit_details) {
+    const dem::ExplicitRun& e = *run.explicit_details;
+    nlohmann::json hist = nlohmann::json::array();
+    // At most ~200 points of the residual history, always with the last one.
+    const size_t n = e.stats.history.size(), stride = std::max<size_t>(1, n / 200);
+    for (size_t k = 0; k < n; k += stride)
+      hist.push_back({e.stats.history[k].first, finite_or_null(e.stats.history[k].second)});
+    if (n && (n - 1) % stride)
+      hist.push_back({e.stats.history.back().first, finite_or_null(e.stats.history.back().second)});
+    j["dem"]["explicit"] = {
+        {"integrator", dem::integrator_name(e.scheme)},
+        {"dt_s", e.dt},
+        {"dt_crit_s", e.dt_crit},
+        {"dt_factor", s.dem.dt_factor},
+        {"steps", e.stats.steps},
+        {"converged", e.stats.converged},
+        {"residual", finite_or_null(e.stats.residual)},
+        {"residual_tol", s.dem.residual_tol},
+        {"optimal_steps", dem::optimal_steps(e.spectrum.omega_min, e.spectrum.omega_max,
+                                             s.dem.residual_tol)},
+        {"omega_min", e.spectrum.omega_min},
+        {"omega_max", e.spectrum.omega_max},
+        {"omega_max_method", e.spectrum.omega_max_method},
+        {"alpha", e.damping.alpha},
+        {"beta", e.damping.beta},
+        {"spectrum_s", e.spectrum.wall_s},
+        {"integrate_s", e.stats.wall_s},
+        {"residual_history", hist}};
+  }
+  if (!run.files.empty()) j["dem"]["vtk"] = run.files;
   const auto analytic = analytic_metrics(s);
   if (!analytic.empty()) j["analytic"] = metrics_json(analytic);
   return j;

@@ -7,6 +7,7 @@
 #include "cases/scene.h"
 #include "dem/calibrate.h"
 #include "dem/model.h"
+#include "dem/run.h"
 
 namespace bbm::compare {
 
@@ -22,7 +23,7 @@ void ensure_dir(const std::string& dir);
 nlohmann::json finite_or_null(double v);
 
 // The DESIGN.md results.json object of one DEM run.
-nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::Result& r);
+nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun& run);
 
 // The calibrate command's JSON object.
 nlohmann::json calibration_json(const Scene& s, const dem::Calibration& c);

@@ -18,12 +18,14 @@ function(bbm_add_test name label)
   target_compile_definitions(${name} PRIVATE
     BBM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BBM_CLI="$<TARGET_FILE:bbm>")
   add_dependencies(${name} bbm)
+  target_link_libraries(${name} PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 bbm_add_test(test_unit unit
-  test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc)
-bbm_add_test(test_accuracy accuracy test_tables.cc)
+  test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
+  test_vtk.cc)
+bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc)
 
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).
 add_executable(bench_dem bench_dem.cc)

@@ -1,0 +1,504 @@
+#include "dem/explicit.h"
+
+#include <Eigen/SparseCholesky>
+#include <Spectra/SymEigsSolver.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+namespace bbm::dem {
+
+const char* integrator_name(Integrator s) {
+  return s == Integrator::central_difference ? "central_difference" : "printed_eq2_4";
+}
+
+double critical_omega_dt(Integrator s, double zeta) {
+  if (s == Integrator::central_difference)
+    return 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta);  // 1 + tr + det >= 0
+  // Printed scheme: det <= 1 needs W <= 4 zeta; 1 + tr + det >= 0 needs zeta W <= 1.
+  if (zeta <= 0.0) return 0.0;
+  return std::min(4.0 * zeta, 1.0 / zeta);
+}
+
+double critical_dt(Integrator s, const Damping& d, double omega_min, double omega_max) {
+  double best = INFINITY;
+  const int n = 200;
+  for (int k = 0; k <= n; ++k) {
+    const double w = omega_min * std::pow(omega_max / omega_min, static_cast<double>(k) / n);
+    best = std::min(best, critical_omega_dt(s, d.zeta(w)) / w);
+  }
+  return best;
+}
+
+double amplification_radius(Integrator s, double W, double zeta) {
+  double tr, det;
+  if (s == Integrator::central_difference) {
+    tr = 2.0 - W * W - 2.0 * zeta * W;
+    det = 1.0 - 2.0 * zeta * W;
+  } else {
+    tr = 2.0 - 0.5 * W * W - 2.0 * zeta * W;
+    det = 1.0 - 2.0 * zeta * W + 0.5 * W * W;
+  }
+  const double disc = tr * tr - 4.0 * det;
+  if (disc >= 0.0) {
+    const double r = std::sqrt(disc);
+    return std::max(std::abs(0.5 * (tr + r)), std::abs(0.5 * (tr - r)));
+  }
+  return std::sqrt(det);  // complex pair: |z|^2 = det
+}
+
+double optimal_steps(double omega_min, double omega_max, double tol) {
+  const double rho = (omega_max - omega_min) / (omega_max + omega_min);
+  return std::log(tol) / std::log(rho);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The bond kernel.
+
+BondKernel BondKernel::build(const Model& m) {
+  const Bonds& B = m.bonds;
+  const Particles& p = m.particles;
+  const int nb = B.size(), n = p.size();
+  BondKernel k;
+  k.dofs = m.dofs();
+
+  // Slabs across the longer axis, each wider than the longest bond's extent along it.
+  const auto [xmin, xmax] = std::minmax_element(p.x.begin(), p.x.end());
+  const auto [ymin, ymax] = std::minmax_element(p.y.begin(), p.y.end());
+  const bool along_x = (*xmax - *xmin) >= (*ymax - *ymin);
+  const std::vector<double>& t = along_x ? p.x : p.y;
+  const double lo = along_x ? *xmin : *ymin, extent = along_x ? *xmax - *xmin : *ymax - *ymin;
+  double reach = 0;
+  for (int b = 0; b < nb; ++b) reach = std::max(reach, std::abs(t[B.j[b]] - t[B.i[b]]));
+  constexpr int kMaxBands = 16;
+  k.bands = reach > 0 ? std::max(1, std::min(kMaxBands, static_cast<int>(extent / (1.01 * reach))))
+                      : 1;
+  std::vector<int> band(n);
+  for (int q = 0; q < n; ++q)
+    band[q] = std::min(k.bands - 1, static_cast<int>((t[q] - lo) / extent * k.bands));
+  if (extent == 0) std::fill(band.begin(), band.end(), 0);
+
+  std::vector<int> group(nb);
+  for (int b = 0; b < nb; ++b) {
+    const int bi = band[B.i[b]], bj = band[B.j[b]];
+    if (std::abs(bi - bj) > 1)
+      throw SolverError("bond kernel: a bond spans more than two slabs");  // cannot happen
+    group[b] = bi == bj ? bi : k.bands + std::min(bi, bj);
+  }
+  std::vector<int> order(nb);
+  for (int b = 0; b < nb; ++b) order[b] = b;
+  // By group, then by first particle: each group walks memory forwards.
+  std::stable_sort(order.begin(), order.end(), [&](int x, int y) {
+    return group[x] != group[y] ? group[x] < group[y] : B.i[x] < B.i[y];
+  });
+  const int ngroups = 2 * k.bands - 1;
+  k.group_start.assign(ngroups + 1, 0);
+  for (int b = 0; b < nb; ++b) ++k.group_start[group[b] + 1];
+  for (int g = 0; g < ngroups; ++g) k.group_start[g + 1] += k.group_start[g];
+  k.band_dof_start.assign(k.bands + 1, 0);
+  for (int q = 0; q < n; ++q) k.band_dof_start[band[q] + 1] += 3;
+  for (int g = 0; g < k.bands; ++g) k.band_dof_start[g + 1] += k.band_dof_start[g];
+  k.band_dofs.resize(3 * static_cast<size_t>(n));
+  {
+    std::vector<int> fill(k.band_dof_start.begin(), k.band_dof_start.end() - 1);
+    for (int q = 0; q < n; ++q)
+      for (int d = 0; d < 3; ++d) k.band_dofs[fill[band[q]]++] = 3 * q + d;
+  }
+
+  for (auto* v : {&k.c, &k.s, &k.a, &k.k12, &k.k6, &k.k4, &k.k2}) v->resize(nb);
+  k.i.resize(nb);
+  k.j.resize(nb);
+  for (int q = 0; q < nb; ++q) {
+    const int b = order[q];
+    const double l = B.l[b], EI = m.young * B.I[b];
+    k.i[q] = B.i[b];
+    k.j[q] = B.j[b];
+    k.c[q] = B.c[b];
+    k.s[q] = B.s[b];
+    k.a[q] = m.young * B.A[b] / l;
+    k.k12[q] = 12.0 * EI / (l * l * l);
+    k.k6[q] = 6.0 * EI / (l * l);
+    k.k4[q] = 4.0 * EI / l;
+    k.k2[q] = 2.0 * EI / l;
+  }
+  return k;
+}
+
+namespace {
+
+// One bond: local end forces from the corrected eq. (6) stiffness (dem/beam.h), rotated back and
+// added to both particles. Same arithmetic as Model's internal_forces.
+inline void bond_force(const BondKernel& k, int t, const double* __restrict w,
+                       double* __restrict f) {
+  const int i = k.i[t], j = k.j[t];
+  const double c = k.c[t], s = k.s[t];
+  const double* wi = w + 3 * i;
+  const double* wj = w + 3 * j;
+  const double du = c * (wi[0] - wj[0]) + s * (wi[1] - wj[1]);
+  const double dv = -s * (wi[0] - wj[0]) + c * (wi[1] - wj[1]);
+  const double ti = wi[2], tj = wj[2];
+  const double N = k.a[t] * du;                           // f_l[0] = -f_l[3]
+  const double V = k.k12[t] * dv + k.k6[t] * (ti + tj);   // f_l[1] = -f_l[4]
+  const double Mi = k.k6[t] * dv + k.k4[t] * ti + k.k2[t] * tj;
+  const double Mj = k.k6[t] * dv + k.k2[t] * ti + k.k4[t] * tj;
+  const double fx = c * N - s * V, fy = s * N + c * V;
+  double* fi = f + 3 * i;
+  double* fj = f + 3 * j;
+  fi[0] += fx;
+  fi[1] += fy;
+  fi[2] += Mi;
+  fj[0] -= fx;
+  fj[1] -= fy;
+  fj[2] += Mj;
+}
+
+}  // namespace
+
+void BondKernel::apply(const double* w, double* f, int threads) const {
+  const int nb = bands;
+  // Phase 0: zero and sum the internal bonds of each slab; phases 1 and 2: the interfaces
+  // starting at even and at odd slabs. The serial path runs the same order.
+  auto slab = [&](int g) {
+    for (int q = band_dof_start[g]; q < band_dof_start[g + 1]; ++q) f[band_dofs[q]] = 0.0;
+    for (int t = group_start[g]; t < group_start[g + 1]; ++t) bond_force(*this, t, w, f);
+  };
+  auto interface = [&](int k) {
+    for (int t = group_start[nb + k]; t < group_start[nb + k + 1]; ++t) bond_force(*this, t, w, f);
+  };
+#ifdef _OPENMP
+  if (threads != 1 && nb > 1) {
+    const int nt = threads > 0 ? threads : omp_get_max_threads();
+#pragma omp parallel num_threads(nt)
+    {
+#pragma omp for schedule(static)
+      for (int g = 0; g < nb; ++g) slab(g);
+#pragma omp for schedule(static)
+      for (int k = 0; k < nb - 1; k += 2) interface(k);
+#pragma omp for schedule(static)
+      for (int k = 1; k < nb - 1; k += 2) interface(k);
+    }
+    return;
+  }
+#endif
+  for (int g = 0; g < nb; ++g) slab(g);
+  for (int k = 0; k < nb - 1; k += 2) interface(k);
+  for (int k = 1; k < nb - 1; k += 2) interface(k);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The integrator.
+
+ExplicitSystem explicit_system(const Model& m, const BondKernel& kernel, int threads) {
+  ExplicitSystem sys;
+  const Particles& p = m.particles;
+  const int n = p.size();
+  sys.dofs = m.dofs();
+  sys.inv_mass = Eigen::VectorXd::Zero(sys.dofs);
+  sys.residual_weight = Eigen::VectorXd::Ones(sys.dofs);
+  for (int k = 0; k < n; ++k) {
+    const double mass = m.density * M_PI * p.r[k] * p.r[k] * m.thickness;
+    const double inertia = 0.5 * mass * p.r[k] * p.r[k];  // solid disc
+    const double inv[3] = {1.0 / mass, 1.0 / mass, 1.0 / inertia};
+    for (int d = 0; d < 3; ++d)
+      if (!m.held[3 * k + d]) sys.inv_mass[3 * k + d] = inv[d];
+    sys.residual_weight[3 * k + 2] = 1.0 / p.r[k];  // a moment over r is a force
+  }
+  sys.f_ext = m.f_ext;
+  const BondKernel* k = &kernel;
+  sys.stiffness_times = [k, threads](const double* w, double* f) { k->apply(w, f, threads); };
+  return sys;
+}
+
+ExplicitStats integrate(const ExplicitSystem& sys, const ExplicitOptions& o, Eigen::VectorXd& u,
+                        Eigen::VectorXd& v) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = sys.dofs;
+  if (!(o.dt > 0.0) || !std::isfinite(o.dt)) throw SolverError("explicit: dt must be > 0");
+  const double dt = o.dt, alpha = o.damping.alpha, beta = o.damping.beta;
+  const int nt = std::max(1, o.threads);
+  const Eigen::VectorXd& im = sys.inv_mass;
+  const double* fe = sys.f_ext.data();
+  const double fnorm = sys.f_ext.cwiseProduct(sys.residual_weight)
+                           .cwiseProduct((im.array() > 0).cast<double>().matrix())
+                           .norm();
+  if (!(fnorm > 0.0)) throw SolverError("explicit: no load on a free DOF");
+  if (u.size() != n) u = Eigen::VectorXd::Zero(n);
+  if (v.size() != n) v = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd a(n), w(n), f(n), vh(n);
+  ExplicitStats st;
+
+  // Relative residual |f_ext - K u| / |f_ext| over free DOFs, weighted; `ku` is K u.
+  auto residual = [&](const Eigen::VectorXd& ku) {
+    double r2 = 0;
+    for (int d = 0; d < n; ++d)
+      if (im[d] > 0) {
+        const double r = (fe[d] - ku[d]) * sys.residual_weight[d];
+        r2 += r * r;
+      }
+    return std::sqrt(r2) / fnorm;
+  };
+  auto fail = [&](long step, const std::string& why) {
+    std::ostringstream s;
+    s << "explicit " << integrator_name(o.scheme) << " run unstable at step " << step << " ("
+      << why << "): dt = " << dt << " s";
+    if (o.dt_over_crit > 0) s << " = " << o.dt_over_crit << " dt_crit";
+    s << ", damping alpha = " << alpha << " 1/s, beta = " << beta
+      << " s; lower dem.dt_factor or raise the damping";
+    throw SolverError(s.str());
+  };
+
+  // Initial acceleration from the state given.
+  for (int d = 0; d < n; ++d) w[d] = u[d] + beta * v[d];
+  sys.stiffness_times(w.data(), f.data());
+  for (int d = 0; d < n; ++d) a[d] = im[d] * (fe[d] - f[d]) - (im[d] > 0 ? alpha * v[d] : 0.0);
+  double r = residual(f);  // exact when beta = 0 or v = 0 (from rest)
+  st.history.emplace_back(0, r);
+  const double blowup = o.blowup_factor * std::max(1.0, r);
+
+  // Residual check at `step` (f = K u when beta == 0); true when converged.
+  Eigen::VectorXd ku;
+  auto check = [&](long step) {
+    if (beta != 0.0) {
+      ku.resize(n);
+      sys.stiffness_times(u.data(), ku.data());
+    }
+    r = residual(beta != 0.0 ? ku : f);
+    st.history.emplace_back(step, r);
+    if (!std::isfinite(r) || !u.allFinite() || !v.allFinite()) fail(step, "non-finite state");
+    if (r > blowup) {
+      std::ostringstream s;
+      s << "residual grew to " << r << " times the load";
+      fail(step, s.str());
+    }
+    if (o.on_check) o.on_check(step, r);
+    return r < o.residual_tol;
+  };
+  auto frame_due = [&](long step) {
+    return o.frame_every > 0 && o.on_frame && step % o.frame_every == 0;
+  };
+
+  long step = 0;
+  if (o.scheme == Integrator::central_difference) {
+    // Velocity Verlet in its leapfrog form: the state is (u_n, vh = v_{n-1/2}); the damping
+    // force uses vh. Between checks one fused pass does a_n, v_{n+1/2} and u_{n+1}; at a check
+    // or frame the integer-step velocity v_n = v_{n-1/2} + dt/2 a_n is formed as well.
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+    for (int d = 0; d < n; ++d) {
+      vh[d] = v[d] + 0.5 * dt * a[d];
+      u[d] += dt * vh[d];
+    }
+    while (step < o.max_steps) {
+      ++step;
+      const double* wp = u.data();
+      if (beta != 0.0) {
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+        for (int d = 0; d < n; ++d) w[d] = u[d] + beta * vh[d];
+        wp = w.data();
+      }
+      sys.stiffness_times(wp, f.data());
+      const bool checking = step % o.check_every == 0 || step == o.max_steps;
+      if (!checking && !frame_due(step)) {
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+        for (int d = 0; d < n; ++d) {
+          const double acc = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * vh[d] : 0.0;
+          vh[d] += dt * acc;
+          u[d] += dt * vh[d];
+        }
+        continue;
+      }
+      for (int d = 0; d < n; ++d) {
+        a[d] = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * vh[d] : 0.0;
+        v[d] = vh[d] + 0.5 * dt * a[d];
+      }
+      if (frame_due(step)) o.on_frame(step, u, v);
+      if (checking) {
+        if (check(step)) {
+          st.converged = true;
+          break;
+        }
+        if (step == o.max_steps) break;
+      }
+      for (int d = 0; d < n; ++d) {
+        vh[d] += dt * a[d];
+        u[d] += dt * vh[d];
+      }
+    }
+  } else {
+    while (step < o.max_steps) {
+      ++step;
+      // Eqs. (2)-(4) as printed: u with the old velocity and acceleration, v by forward Euler.
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+      for (int d = 0; d < n; ++d) {
+        u[d] += dt * v[d] + 0.5 * dt * dt * a[d];
+        v[d] += dt * a[d];
+        w[d] = u[d] + beta * v[d];
+      }
+      sys.stiffness_times(w.data(), f.data());
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+      for (int d = 0; d < n; ++d) a[d] = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * v[d] : 0.0;
+      if (frame_due(step)) o.on_frame(step, u, v);
+      if (step % o.check_every != 0 && step != o.max_steps) continue;
+      if (check(step)) {
+        st.converged = true;
+        break;
+      }
+    }
+  }
+  st.steps = step;
+  st.residual = r;
+  st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Spectrum.
+
+namespace {
+
+// y = M^-1/2 K M^-1/2 x on the free DOFs.
+struct ScaledStiffness {
+  using Scalar = double;
+  const BondKernel* kernel;
+  std::vector<int> free;        // free DOF -> global DOF
+  Eigen::VectorXd inv_sqrt_m;   // per free DOF
+  mutable Eigen::VectorXd w, f;
+  Eigen::Index rows() const { return static_cast<Eigen::Index>(free.size()); }
+  Eigen::Index cols() const { return rows(); }
+  void perform_op(const double* x, double* y) const {
+    w.setZero();
+    for (size_t q = 0; q < free.size(); ++q) w[free[q]] = inv_sqrt_m[q] * x[q];
+    kernel->apply(w.data(), f.data(), 1);
+    for (size_t q = 0; q < free.size(); ++q) y[q] = inv_sqrt_m[q] * f[free[q]];
+  }
+};
+
+// y = M^1/2 K^-1 M^1/2 x on the free DOFs (its largest eigenvalue is 1 / omega_min^2).
+struct InverseScaledStiffness {
+  using Scalar = double;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>* ldlt;
+  Eigen::VectorXd sqrt_m;
+  Eigen::Index rows() const { return sqrt_m.size(); }
+  Eigen::Index cols() const { return rows(); }
+  void perform_op(const double* x, double* y) const {
+    const Eigen::VectorXd b = sqrt_m.cwiseProduct(Eigen::Map<const Eigen::VectorXd>(x, rows()));
+    Eigen::Map<Eigen::VectorXd>(y, rows()) = sqrt_m.cwiseProduct(ldlt->solve(b));
+  }
+};
+
+}  // namespace
+
+Spectrum estimate_spectrum(const Model& m) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Spectrum sp;
+  const BondKernel kernel = BondKernel::build(m);
+  const ExplicitSystem sys = explicit_system(m, kernel, 1);
+  ScaledStiffness op;
+  op.kernel = &kernel;
+  op.w = Eigen::VectorXd::Zero(m.dofs());
+  op.f = Eigen::VectorXd::Zero(m.dofs());
+  std::vector<double> ism;
+  for (int d = 0; d < m.dofs(); ++d)
+    if (sys.inv_mass[d] > 0) {
+      op.free.push_back(d);
+      ism.push_back(std::sqrt(sys.inv_mass[d]));
+    }
+  op.inv_sqrt_m = Eigen::Map<Eigen::VectorXd>(ism.data(), static_cast<Eigen::Index>(ism.size()));
+  const Eigen::Index nf = op.rows();
+  if (nf < 3) throw SolverError("spectrum: fewer than three free DOFs");
+
+  {  // omega_max: Lanczos, largest algebraic eigenvalue.
+    const Eigen::Index ncv = std::min<Eigen::Index>(nf, 40);
+    Spectra::SymEigsSolver<ScaledStiffness> eigs(op, 1, ncv);
+    eigs.init();
+    eigs.compute(Spectra::SortRule::LargestAlge, 2000, 1e-8);
+    if (eigs.info() == Spectra::CompInfo::Successful) {
+      sp.omega_max = std::sqrt(eigs.eigenvalues()[0]);
+      sp.omega_max_method = "lanczos";
+    } else {
+      // Gershgorin: every eigenvalue of M^-1/2 K M^-1/2 is below its largest absolute row sum,
+      // which K |e_d|-like probing gives exactly for the bond stiffness (assembled here once).
+      const Eigen::SparseMatrix<double> K = assemble_stiffness(m);
+      double g = 0;
+      for (int col = 0; col < K.outerSize(); ++col) {
+        if (sys.inv_mass[col] == 0) continue;
+        double sum = 0;
+        for (Eigen::SparseMatrix<double>::InnerIterator it(K, col); it; ++it)
+          if (sys.inv_mass[it.row()] > 0)
+            sum += std::abs(it.value()) * std::sqrt(sys.inv_mass[it.row()] * sys.inv_mass[col]);
+        g = std::max(g, sum);
+      }
+      sp.omega_max = std::sqrt(g);
+      sp.omega_max_method = "gershgorin";
+    }
+  }
+  {  // omega_min: Lanczos on the inverse operator (shift-invert at zero).
+    const Eigen::SparseMatrix<double> Kfull = assemble_stiffness(m);
+    std::vector<Eigen::Triplet<double>> trip;
+    std::vector<int> reduced(m.dofs(), -1);
+    for (Eigen::Index q = 0; q < nf; ++q) reduced[op.free[q]] = static_cast<int>(q);
+    for (int col = 0; col < Kfull.outerSize(); ++col)
+      for (Eigen::SparseMatrix<double>::InnerIterator it(Kfull, col); it; ++it)
+        if (reduced[it.row()] >= 0 && reduced[col] >= 0)
+          trip.emplace_back(reduced[it.row()], reduced[col], it.value());
+    Eigen::SparseMatrix<double> K(nf, nf);
+    K.setFromTriplets(trip.begin(), trip.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(K);
+    if (ldlt.info() != Eigen::Success) throw SolverError("spectrum: stiffness is singular");
+    InverseScaledStiffness inv;
+    inv.ldlt = &ldlt;
+    inv.sqrt_m = op.inv_sqrt_m.cwiseInverse();
+    const Eigen::Index ncv = std::min<Eigen::Index>(nf, 20);
+    Spectra::SymEigsSolver<InverseScaledStiffness> eigs(inv, 1, ncv);
+    eigs.init();
+    eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-8);
+    if (eigs.info() != Spectra::CompInfo::Successful)
+      throw SolverError("spectrum: Lanczos for the lowest frequency did not converge");
+    sp.omega_min = 1.0 / std::sqrt(eigs.eigenvalues()[0]);
+  }
+  sp.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return sp;
+}
+
+Damping default_damping(Integrator s, const Spectrum& sp) {
+  Damping d;
+  d.alpha = 2.0 * sp.omega_min * sp.omega_max / (sp.omega_min + sp.omega_max);
+  if (s == Integrator::printed_eq2_4) d.beta = 1.0 / sp.omega_max;
+  return d;
+}
+
+ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, int threads,
+                         const std::function<void(ExplicitOptions&, const Model&)>& tune) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExplicitRun run;
+  run.model = build_model(scene, lambda);
+  const Model& m = run.model;
+  run.scheme = scheme;
+  run.spectrum = estimate_spectrum(m);
+  run.damping = default_damping(scheme, run.spectrum);
+  run.dt_crit = critical_dt(scheme, run.damping, run.spectrum.omega_min, run.spectrum.omega_max);
+  run.dt = scene.dem.dt_factor * run.dt_crit;
+  const BondKernel kernel = BondKernel::build(m);
+  const ExplicitSystem sys = explicit_system(m, kernel, threads);
+  ExplicitOptions o;
+  o.scheme = scheme;
+  o.dt = run.dt;
+  o.damping = run.damping;
+  o.residual_tol = scene.dem.residual_tol;
+  o.max_steps = scene.dem.max_steps;
+  o.threads = threads;
+  o.dt_over_crit = scene.dem.dt_factor;
+  if (tune) tune(o, m);
+  Eigen::VectorXd u, v;
+  run.stats = integrate(sys, o, u, v);
+  run.velocity = v;
+  run.result = post_process(m, u);
+  run.result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return run;
+}
+
+}  // namespace bbm::dem

@@ -1,0 +1,96 @@
+// VTK output read back with VTK's own XML readers: counts, array names, values.
+#include <gtest/gtest.h>
+
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkNew.h>
+#include <vtkPointData.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "dem/run.h"
+
+using namespace bbm;
+using namespace bbm::dem;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / (name + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+vtkSmartPointer<vtkPolyData> read(const fs::path& p) {
+  vtkNew<vtkXMLPolyDataReader> r;
+  r->SetFileName(p.c_str());
+  r->Update();
+  return r->GetOutput();
+}
+
+}  // namespace
+
+TEST(Vtk, StaticRunWritesParticlesAndBonds) {
+  const fs::path dir = fresh_dir("bbm_vtk_static_");
+  const Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  DemRunOptions o;
+  o.vtk_dir = dir.string();
+  const DemRun run = run_dem(s, 0.715, o);
+  ASSERT_EQ(run.files.size(), 1u);
+  const auto poly = read(run.files[0]);
+  ASSERT_TRUE(poly);
+  EXPECT_EQ(poly->GetNumberOfPoints(), run.result.particles);
+  EXPECT_EQ(poly->GetNumberOfCells(), run.result.bond_count);
+  for (const char* a : {"radius", "displacement", "rotation", "velocity", "sigma_xx",
+                        "sigma_yy", "tau_xy", "von_mises"})
+    EXPECT_NE(poly->GetPointData()->GetArray(a), nullptr) << a;
+  for (const char* a : {"N", "V", "M", "sigma_max", "sigma_min", "tau", "broken"})
+    EXPECT_NE(poly->GetCellData()->GetArray(a), nullptr) << a;
+  // Values survive the round trip exactly (binary appended data).
+  const int k = run.result.particles / 2;
+  EXPECT_EQ(poly->GetPointData()->GetArray("displacement")->GetComponent(k, 1),
+            run.result.u[3 * k + 1]);
+  EXPECT_EQ(poly->GetPointData()->GetArray("radius")->GetComponent(k, 0),
+            run.model.particles.r[k]);
+  EXPECT_EQ(poly->GetCellData()->GetArray("N")->GetComponent(7, 0), run.result.bonds.N[7]);
+  double p[3];
+  poly->GetPoint(k, p);
+  EXPECT_EQ(p[0], run.model.particles.x[k]);
+  EXPECT_EQ(p[2], 0.0);
+  // Nothing but the final file is left in the folder.
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+}
+
+TEST(Vtk, ExplicitRunWritesFramesAndCollection) {
+  const fs::path dir = fresh_dir("bbm_vtk_explicit_");
+  const Scene s = load_scene(BBM_SOURCE_DIR "/cases/axial_mesh2.toml",
+                             {parse_override("dem.solver=explicit"),
+                              parse_override("dem.lambda=0.7")});
+  DemRunOptions o;
+  o.vtk_dir = dir.string();
+  o.frame_every = 400;
+  const DemRun run = run_dem(s, 0.7, o);
+  const long steps = run.explicit_details->stats.steps;
+  const long frames = steps / 400;
+  ASSERT_EQ(static_cast<long>(run.files.size()), frames + 2);  // frames, .pvd, final .vtp
+  std::ifstream pvd(dir / "dem_axial_mesh2.pvd");
+  const std::string text((std::istreambuf_iterator<char>(pvd)), {});
+  size_t count = 0;
+  for (size_t at = text.find("<DataSet"); at != std::string::npos;
+       at = text.find("<DataSet", at + 1))
+    ++count;
+  EXPECT_EQ(static_cast<long>(count), frames);
+  const auto last = read(dir / "dem_axial_mesh2.vtp");
+  EXPECT_EQ(last->GetNumberOfPoints(), run.result.particles);
+  // The final velocity is small but was written (explicit run).
+  EXPECT_NE(last->GetPointData()->GetArray("velocity"), nullptr);
+  const auto first = read(dir / "dem_axial_mesh2_00000400.vtp");
+  EXPECT_EQ(first->GetNumberOfCells(), run.result.bond_count);
+}
