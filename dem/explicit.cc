@@ -380,7 +380,7 @@ struct ScaledStiffness {
 // y = M^1/2 K^-1 M^1/2 x on the free DOFs (its largest eigenvalue is 1 / omega_min^2).
 struct InverseScaledStiffness {
   using Scalar = double;
-  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>* ldlt;
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower>* ldlt;
   Eigen::VectorXd sqrt_m;
   Eigen::Index rows() const { return sqrt_m.size(); }
   Eigen::Index cols() const { return rows(); }
@@ -411,11 +411,12 @@ Spectrum estimate_spectrum(const Model& m) {
   const Eigen::Index nf = op.rows();
   if (nf < 3) throw SolverError("spectrum: fewer than three free DOFs");
 
+  const auto tm = std::chrono::steady_clock::now();
   {  // omega_max: Lanczos, largest algebraic eigenvalue.
-    const Eigen::Index ncv = std::min<Eigen::Index>(nf, 40);
+    const Eigen::Index ncv = std::min<Eigen::Index>(nf, 20);
     Spectra::SymEigsSolver<ScaledStiffness> eigs(op, 1, ncv);
     eigs.init();
-    eigs.compute(Spectra::SortRule::LargestAlge, 2000, 1e-8);
+    eigs.compute(Spectra::SortRule::LargestAlge, 5000, 1e-4);  // dt_factor < 1 covers 1e-4
     if (eigs.info() == Spectra::CompInfo::Successful) {
       sp.omega_max = std::sqrt(eigs.eigenvalues()[0]);
       sp.omega_max_method = "lanczos";
@@ -436,18 +437,12 @@ Spectrum estimate_spectrum(const Model& m) {
       sp.omega_max_method = "gershgorin";
     }
   }
+  sp.omega_max_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - tm).count();
   {  // omega_min: Lanczos on the inverse operator (shift-invert at zero).
-    const Eigen::SparseMatrix<double> Kfull = assemble_stiffness(m);
-    std::vector<Eigen::Triplet<double>> trip;
     std::vector<int> reduced(m.dofs(), -1);
     for (Eigen::Index q = 0; q < nf; ++q) reduced[op.free[q]] = static_cast<int>(q);
-    for (int col = 0; col < Kfull.outerSize(); ++col)
-      for (Eigen::SparseMatrix<double>::InnerIterator it(Kfull, col); it; ++it)
-        if (reduced[it.row()] >= 0 && reduced[col] >= 0)
-          trip.emplace_back(reduced[it.row()], reduced[col], it.value());
-    Eigen::SparseMatrix<double> K(nf, nf);
-    K.setFromTriplets(trip.begin(), trip.end());
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(K);
+    const Eigen::SparseMatrix<double> K = assemble_free_lower(m, reduced, static_cast<int>(nf));
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt(K);
     if (ldlt.info() != Eigen::Success) throw SolverError("spectrum: stiffness is singular");
     InverseScaledStiffness inv;
     inv.ldlt = &ldlt;
@@ -455,7 +450,7 @@ Spectrum estimate_spectrum(const Model& m) {
     const Eigen::Index ncv = std::min<Eigen::Index>(nf, 20);
     Spectra::SymEigsSolver<InverseScaledStiffness> eigs(inv, 1, ncv);
     eigs.init();
-    eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-8);
+    eigs.compute(Spectra::SortRule::LargestAlge, 1000, 1e-6);
     if (eigs.info() != Spectra::CompInfo::Successful)
       throw SolverError("spectrum: Lanczos for the lowest frequency did not converge");
     sp.omega_min = 1.0 / std::sqrt(eigs.eigenvalues()[0]);

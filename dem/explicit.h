@@ -132,7 +132,7 @@ ExplicitSystem explicit_system(const Model& m, const BondKernel& kernel, int thr
 struct Spectrum {
   double omega_min = 0.0, omega_max = 0.0;
   std::string omega_max_method;
-  double wall_s = 0.0;
+  double wall_s = 0.0, omega_max_s = 0.0;
 };
 Spectrum estimate_spectrum(const Model& m);
 

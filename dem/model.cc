@@ -245,8 +245,8 @@ void internal_forces(const Model& m, const Eigen::VectorXd& u, Eigen::VectorXd& 
 // 3 x 3 DOFs per pair; a held DOF has neither row nor column. Assembling in place instead of
 // through triplets keeps the memory touched small, which matters on machines where a fresh page
 // costs microseconds.
-static Eigen::SparseMatrix<double> assemble_free_lower(const Model& m,
-                                                       const std::vector<int>& reduced, int nf) {
+Eigen::SparseMatrix<double> assemble_free_lower(const Model& m, const std::vector<int>& reduced,
+                                                int nf) {
   const Particles& p = m.particles;
   const Bonds& B = m.bonds;
   const int n = p.size();

@@ -51,6 +51,11 @@ void check_mechanisms(const Model& m);
 // Assemble the global stiffness (all DOFs, including held ones).
 Eigen::SparseMatrix<double> assemble_stiffness(const Model& m);
 
+// The lower triangle of K restricted to the DOFs with reduced[d] >= 0 (numbered 0..nf-1 in DOF
+// order), assembled in place in compressed columns.
+Eigen::SparseMatrix<double> assemble_free_lower(const Model& m, const std::vector<int>& reduced,
+                                                int nf);
+
 // Internal (elastic) nodal forces K u, computed bond by bond without assembling K.
 void internal_forces(const Model& m, const Eigen::VectorXd& u, Eigen::VectorXd& f);
 
