@@ -38,9 +38,18 @@ add_library(bbm_dem dem/packing.cc dem/model.cc dem/metrics.cc dem/calibrate.cc 
 target_link_libraries(bbm_dem PUBLIC bbm_scene Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE VTK::CommonCore VTK::CommonDataModel VTK::IOXML)
 
+# fem_reference: deal.II plane elasticity. deal.II headers only in plane_elasticity.cc.
+find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
+add_library(bbm_fem fem_reference/plane_elasticity.cc fem_reference/sampler.cc
+  fem_reference/study.cc)
+target_include_directories(bbm_fem SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})
+target_link_libraries(bbm_fem PUBLIC bbm_scene Eigen3::Eigen PRIVATE ${DEAL_II_LIBRARIES_RELEASE} cholmod)
+target_compile_definitions(bbm_fem PRIVATE ${DEAL_II_USER_DEFINITIONS} ${DEAL_II_USER_DEFINITIONS_RELEASE})
+target_compile_options(bbm_fem PRIVATE -Wno-unused-local-typedefs)
+
 # compare: what is asked of the solvers, reports; and the CLI.
 add_library(bbm_compare compare/report.cc compare/commands.cc)
-target_link_libraries(bbm_compare PUBLIC bbm_dem nlohmann_json::nlohmann_json)
+target_link_libraries(bbm_compare PUBLIC bbm_dem bbm_fem nlohmann_json::nlohmann_json)
 
 add_executable(bbm compare/main.cc)
 target_link_libraries(bbm PRIVATE bbm_compare CLI11::CLI11)

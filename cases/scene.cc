@@ -203,6 +203,24 @@ class TableReader {
     for (const toml::node& e : *a) out.push_back(number_of(key, e, ok, rule));
     return out;
   }
+  bool boolean(const std::string& key, bool fallback) {
+    const toml::node* n = get(key);
+    if (!n) return fallback;
+    if (!n->is_boolean()) fail(key, std::string("expected true or false, got ") + type_name(*n), n);
+    return n->value<bool>().value();
+  }
+  std::vector<std::string> strings(const std::string& key) {
+    const toml::node* n = get(key);
+    const toml::array* a = n ? n->as_array() : nullptr;
+    if (!a) fail(key, "expected an array of strings", n);
+    if (a->empty()) fail(key, "must not be empty", n);
+    std::vector<std::string> out;
+    for (const toml::node& e : *a) {
+      if (!e.is_string()) fail(key, std::string("expected strings, got ") + type_name(e), &e);
+      out.push_back(e.value<std::string>().value());
+    }
+    return out;
+  }
   Vec2 vec2(const std::string& key) {
     const toml::node* n = get(key);
     const std::vector<double> v = numbers(key, *n, 2, nullptr, "");
@@ -461,7 +479,14 @@ Scene parse_scene(const std::string& text, const std::string& file,
   if (const toml::table* f = root.optional_table("fem")) {  // [fem]
     TableReader r(*f, "fem", ctx);
     s.fem.degree = static_cast<int>(r.integer("degree", 2, 1, 4));
-    s.fem.refinements = static_cast<int>(r.integer("refinements", 3, 0, 8));
+    s.fem.refinements = static_cast<int>(r.integer("refinements", 5, 0, 8));
+    s.fem.first_level = static_cast<int>(r.integer("first_level", 0, 0, 8));
+    if (s.fem.first_level > s.fem.refinements)
+      r.fail("first_level", "must not exceed fem.refinements");
+    s.fem.adaptive = r.boolean("adaptive", false);
+    s.fem.solver = r.choice<std::string>("solver", std::string("cholmod"),
+                                         {{"cholmod", "cholmod"}, {"umfpack", "umfpack"}});
+    if (r.has("converge_on")) s.fem.converge_on = r.strings("converge_on");
     s.fem.tolerance = r.number(
         "tolerance", 1e-4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
     s.fem.plane_strain =

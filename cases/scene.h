@@ -78,9 +78,13 @@ struct DemSettings {
 
 struct FemSettings {
   int degree = 2;
-  int refinements = 3;      // uniform refinements of the base mesh (upper bound when adaptive)
+  int refinements = 5;      // most refinements of the base mesh the convergence study may use
+  int first_level = 0;      // level the study starts at
   double tolerance = 1e-4;  // relative error estimate at which refinement stops
   bool plane_strain = false;
+  bool adaptive = false;    // Kelly-adaptive refinement instead of uniform
+  std::string solver = "cholmod";  // serial direct solver: cholmod or umfpack
+  std::vector<std::string> converge_on{"uy_max_mm"};  // metrics whose error decides the stop
 };
 
 // Published values a case is checked against (Tables 1-3 of the paper).

@@ -53,37 +53,74 @@ std::string fixed(double v, int prec) {
   return o.str();
 }
 
+std::string sci(double v, int prec) {
+  std::ostringstream o;
+  o << std::scientific << std::setprecision(prec) << v;
+  return o.str();
+}
+
 }  // namespace
 
 int cmd_run(const RunOptions& o, std::ostream& out) {
   const Scene s = load_scene(o.scene, o.sets);
+  const bool root = fem::MpiSession::rank() == 0;  // under mpirun only rank 0 talks and writes
+  const bool quiet = o.quiet || !root;
+  if (!o.out_dir.empty()) ensure_dir(o.out_dir);
+
+  // The FEM reference once (it does not depend on lambda).
+  nlohmann::json fem_json;
+  if (o.fem) {
+    const std::string vtu =
+        o.out_dir.empty() || !root ? "" : (fs::path(o.out_dir) / ("fem_" + s.name + ".vtu")).string();
+    const fem::Study st = run_fem_study(s, vtu);
+    fem_json = fem_study_json(s, st);
+    if (!quiet) {
+      out << s.name << "  FEM Q" << s.fem.degree << " plane " << (s.fem.plane_strain ? "strain" : "stress")
+          << ": " << st.levels.size() << " level(s), finest " << st.finest.dofs << " DOFs ("
+          << st.finest.solver << (st.finest.ranks > 1 ? ", " + std::to_string(st.finest.ranks) + " ranks" : "")
+          << "), " << fixed(st.wall_s * 1e3, 1) << " ms"
+          << (st.reached_tolerance ? "" : " (tolerance not reached by fem.refinements)") << "\n";
+      for (const char* k : {"uy_max_mm", "uy_mid_mm", "uy_top_mean_mm", "sx_max_mpa", "sx_min_mpa",
+                            "txy_abs_mpa"}) {
+        const fem::ConvergedMetric& m = st.metrics.at(k);
+        out << "  " << std::left << std::setw(16) << k << std::right << std::setw(12)
+            << fixed(m.value, 4);
+        if (m.singular)
+          out << "  singular (does not converge)";
+        else if (m.exact)
+          out << "  exact";
+        else if (std::isfinite(m.error_estimate))
+          out << "  +- " << sci(m.error_estimate, 1);
+        out << "\n";
+      }
+    }
+  }
   nlohmann::json all = nlohmann::json::array();
-  for (double lam : s.dem.lambdas) {
+  for (double lam : (o.dem ? s.dem.lambdas : std::vector<double>{})) {
     dem::DemRunOptions ro;
     ro.threads = o.threads;
     ro.frame_every = o.frame_every;
-    if (!o.out_dir.empty()) {
-      ensure_dir(o.out_dir);
+    if (!o.out_dir.empty() && root) {
       ro.vtk_dir = o.out_dir;
       ro.vtk_prefix = "dem_" + s.name + (s.dem.lambdas.size() > 1 ? "_lambda" + fixed(lam, 3) : "");
     }
     const auto t0 = std::chrono::steady_clock::now();
     auto last = t0;
-    if (!o.quiet)
+    if (!quiet)
       ro.progress = [&](long step, double res) {
         const auto now = std::chrono::steady_clock::now();
         if (std::chrono::duration<double>(now - last).count() < 1.0) return;
         last = now;
         const double el = std::chrono::duration<double>(now - t0).count();
-        std::cerr << "  explicit: step " << step << ", residual " << std::scientific
-                  << std::setprecision(2) << res << std::defaultfloat << ", "
+        std::cerr << "  explicit: step " << step << ", residual " << sci(res, 2) << ", "
                   << static_cast<long>(step / el) << " steps/s\n";
       };
     const dem::DemRun run = dem::run_dem(s, lam, ro);
     const dem::Result& r = run.result;
     check_finite(s, r.metrics);
     all.push_back(dem_result_json(s, lam, run));
-    if (!o.quiet && run.explicit_details) {
+    if (o.fem) all.back()["fem"] = fem_json;
+    if (!quiet && run.explicit_details) {
       const auto& e = *run.explicit_details;
       out << "  explicit " << dem::integrator_name(e.scheme) << ": " << e.stats.steps
           << " steps (spectrum allows " << std::lround(dem::optimal_steps(
@@ -92,7 +129,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
           << e.stats.residual << ", " << fixed(e.stats.wall_s * 1e3, 1) << " ms integrating + "
           << fixed(e.spectrum.wall_s * 1e3, 1) << " ms spectrum\n";
     }
-    if (!o.quiet) {
+    if (!quiet) {
       out << s.name << "  DEM " << packing_name(s.dem.packing) << " spacing " << s.dem.spacing
           << " m, lambda " << lam << ": " << r.particles << " particles, " << r.bond_count
           << " bonds, " << fixed(r.wall_s * 1e3, 1) << " ms\n";
@@ -102,11 +139,10 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
             << fixed(r.metrics.at(k), 4) << "\n";
     }
   }
+  if (!o.dem) all.push_back({{"case", s.name}, {"scene", s.file}, {"fem", fem_json}});
+  if (!root) return 0;
   const std::string dump = all.dump(2) + "\n";
-  if (!o.out_dir.empty()) {
-    ensure_dir(o.out_dir);
-    write_file_atomic((fs::path(o.out_dir) / "results.json").string(), dump);
-  }
+  if (!o.out_dir.empty()) write_file_atomic((fs::path(o.out_dir) / "results.json").string(), dump);
   if (!o.json.empty()) write_file_atomic(o.json, dump);
   return 0;
 }

@@ -20,6 +20,7 @@ struct RunOptions {
   bool quiet = false;
   int threads = 1;
   long frame_every = 0;  // explicit runs: a VTK frame every N steps (with --out)
+  bool dem = true, fem = true;  // which solvers to run
 };
 int cmd_run(const RunOptions& o, std::ostream& out);
 

@@ -7,10 +7,12 @@
 
 #include "compare/commands.h"
 #include "dem/alloc_tuning.h"
+#include "fem_reference/fem.h"
 
 int main(int argc, char** argv) {
   using namespace bbm;
   tune_allocator_for_repeated_solves();
+  fem::MpiSession mpi(argc, argv);  // MPI only when started by mpirun
   CLI::App app{"bbm: DEM-BBM vs FEM verification suite (Varga & Cermak 2023)"};
   app.require_subcommand(1);
   std::vector<std::string> sets;
@@ -27,6 +29,9 @@ int main(int argc, char** argv) {
   run_cmd->add_option("--out", run.out_dir, "folder for results.json (and VTK output)");
   run_cmd->add_option("--json", run.json, "write results.json here");
   run_cmd->add_flag("--quiet,-q", run.quiet, "print nothing but errors");
+  std::string only;
+  run_cmd->add_option("--only", only, "run one solver only: dem or fem")
+      ->check(CLI::IsMember({"dem", "fem"}));
   run_cmd->add_option("--threads", run.threads, "threads for the explicit kernel")
       ->check(CLI::Range(1, 256));
   run_cmd->add_option("--frame-every", run.frame_every,
@@ -56,6 +61,8 @@ int main(int argc, char** argv) {
   try {
     if (*run_cmd) {
       run.sets = parse_sets();
+      if (only == "dem") run.fem = false;
+      if (only == "fem") run.dem = false;
       return compare::cmd_run(run, std::cout);
     }
     if (*cal_cmd) {

@@ -102,6 +102,51 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
   return j;
 }
 
+fem::Study run_fem_study(const Scene& s, const std::string& vtu_path) {
+  fem::SolveOptions o;
+  o.degree = s.fem.degree;
+  o.plane_strain = s.fem.plane_strain;
+  o.adaptive = s.fem.adaptive;
+  o.direct_solver = s.fem.solver;
+  o.vtu_path = vtu_path;
+  const std::set<std::string> stop(s.fem.converge_on.begin(), s.fem.converge_on.end());
+  return fem::converge(
+      s, o, [&](const fem::Sampler& smp) { return fem::standard_metrics(s, smp); }, stop,
+      s.fem.first_level);
+}
+
+nlohmann::json fem_study_json(const Scene& s, const fem::Study& st) {
+  nlohmann::json metrics = nlohmann::json::object();
+  for (const auto& [k, m] : st.metrics) {
+    metrics[k] = {{"value", finite_or_null(m.value)},
+                  {"error_estimate", finite_or_null(m.error_estimate)},
+                  {"extrapolated", finite_or_null(m.extrapolated)},
+                  {"order", finite_or_null(m.order)},
+                  {"singular", m.singular},
+                  {"exact", m.exact},
+                  {"gated_stop", st.gated.count(k) > 0}};
+  }
+  nlohmann::json levels = nlohmann::json::array();
+  for (const auto& l : st.levels)
+    levels.push_back({{"level", l.level},
+                      {"dofs", l.dofs},
+                      {"cells", l.cells},
+                      {"wall_s", l.wall_s},
+                      {"kelly_estimate", l.kelly_estimate},
+                      {"iterations", l.iterations}});
+  return {{"metrics", metrics},
+          {"dofs", st.finest.dofs},
+          {"cells", st.finest.cells},
+          {"degree", s.fem.degree},
+          {"plane", s.fem.plane_strain ? "strain" : "stress"},
+          {"solver", st.finest.solver},
+          {"ranks", st.finest.ranks},
+          {"wall_s", st.wall_s},
+          {"reached_tolerance", st.reached_tolerance},
+          {"tolerance", s.fem.tolerance},
+          {"levels", levels}};
+}
+
 nlohmann::json calibration_json(const Scene& s, const dem::Calibration& c) {
   nlohmann::json j;
   j["case"] = s.name;

@@ -8,6 +8,7 @@
 #include "dem/calibrate.h"
 #include "dem/model.h"
 #include "dem/run.h"
+#include "fem_reference/fem.h"
 
 namespace bbm::compare {
 
@@ -24,6 +25,13 @@ nlohmann::json finite_or_null(double v);
 
 // The DESIGN.md results.json object of one DEM run.
 nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun& run);
+
+// The FEM part of results.json: metrics (value, error estimate, order, extrapolated value,
+// singular flag), size, wall time and the convergence table per level.
+nlohmann::json fem_study_json(const Scene& s, const fem::Study& st);
+
+// The FEM study a scene asks for (standard metrics, stop on scene.fem.converge_on).
+fem::Study run_fem_study(const Scene& s, const std::string& vtu_path = "");
 
 // The calibrate command's JSON object.
 nlohmann::json calibration_json(const Scene& s, const dem::Calibration& c);

@@ -1,13 +1,7 @@
 # GoogleTest through ctest. Labels: unit (fast, closed forms and invariants), accuracy (the
 # paper's tables and accuracy gates), slow (long or MPI runs).
-find_package(MPI COMPONENTS CXX QUIET)
-
 add_library(bbm_test_main STATIC test_main.cc)
-target_link_libraries(bbm_test_main PUBLIC GTest::gtest)
-if(MPI_CXX_FOUND)
-  target_link_libraries(bbm_test_main PUBLIC MPI::MPI_CXX)
-  target_compile_definitions(bbm_test_main PRIVATE BBM_WITH_MPI=1)
-endif()
+target_link_libraries(bbm_test_main PUBLIC GTest::gtest bbm_fem)
 
 include(GoogleTest)
 
@@ -24,8 +18,9 @@ endfunction()
 
 bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
-  test_vtk.cc)
-bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc)
+  test_vtk.cc test_fem.cc)
+bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc)
+bbm_add_test(test_slow slow test_mpi.cc)
 
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).
 add_executable(bench_dem bench_dem.cc)

@@ -1,19 +1,11 @@
-// Test main: initialises MPI when the tests are built with it (the FEM reference's parallel
-// path needs it; a test run as a single process is then rank 0 of a one-rank world).
+// Test main: MPI (through deal.II, which also starts p4est and Trilinos) when the test binary is
+// started by mpirun; a plain run stays a serial process and pays nothing for MPI.
 #include <gtest/gtest.h>
 
-#ifdef BBM_WITH_MPI
-#include <mpi.h>
-#endif
+#include "fem_reference/fem.h"
 
 int main(int argc, char** argv) {
-#ifdef BBM_WITH_MPI
-  MPI_Init(&argc, &argv);
-#endif
+  bbm::fem::MpiSession mpi(argc, argv);
   ::testing::InitGoogleTest(&argc, argv);
-  const int rc = RUN_ALL_TESTS();
-#ifdef BBM_WITH_MPI
-  MPI_Finalize();
-#endif
-  return rc;
+  return RUN_ALL_TESTS();
 }

@@ -94,3 +94,35 @@ TEST(Vtk, ExplicitRunWritesFramesAndCollection) {
   const auto first = read(dir / "dem_axial_mesh2_00000400.vtp");
   EXPECT_EQ(first->GetNumberOfCells(), run.result.bond_count);
 }
+
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLUnstructuredGridReader.h>
+
+#include "compare/report.h"
+
+// The FEM field as ParaView reads it: the same array names as the DEM, in the same
+// coordinates (the body's rectangle, z = 0).
+TEST(Vtk, FemFieldReadsBack) {
+  const fs::path dir = fresh_dir("bbm_vtk_fem_");
+  Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  s.fem.refinements = 2;
+  const fem::Study st = compare::run_fem_study(s, (dir / "fem.vtu").string());
+  ASSERT_EQ(st.files.size(), 1u);
+  vtkNew<vtkXMLUnstructuredGridReader> r;
+  r->SetFileName((dir / "fem.vtu").c_str());
+  r->Update();
+  vtkUnstructuredGrid* g = r->GetOutput();
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->GetNumberOfCells(), st.finest.cells * 4);  // a Q2 cell is 2 x 2 patches
+  for (const char* a : {"displacement", "sigma_xx", "sigma_yy", "tau_xy", "von_mises"})
+    EXPECT_NE(g->GetPointData()->GetArray(a), nullptr) << a;
+  double b[6];
+  g->GetBounds(b);
+  EXPECT_DOUBLE_EQ(b[0], 0.0);
+  EXPECT_DOUBLE_EQ(b[1], 6.0);
+  EXPECT_DOUBLE_EQ(b[3], 1.0);
+  EXPECT_DOUBLE_EQ(b[5], 0.0);
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+}

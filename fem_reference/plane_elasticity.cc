@@ -1,0 +1,733 @@
+// Plane elasticity with deal.II 9.4: the one translation unit of the suite that includes
+// deal.II (each one costs about 30 s to compile).
+//
+// Physics: div sigma + f = 0 on the scene's rectangle, sigma = lambda tr(eps) I + 2 mu eps,
+// with lambda replaced by lambda* = 2 lambda mu / (lambda + 2 mu) in plane stress. A line load
+// q [N/m] on an edge is the traction q / b over the thickness b, so the 2D displacements are
+// those of the body of thickness b. Supports hold the scene's components on their edge
+// (Dirichlet), everything else is traction-free.
+//
+// Shape of the program (after deal.II's step-8 and step-40): setup_system, assemble_system,
+// solve, extract (the CellField the sampler works on), output_results; a serial path with
+// UMFPACK and an MPI path with p4est, Trilinos CG and ML AMG, chosen by the number of ranks.
+#include <deal.II/base/function.h>
+#include <deal.II/base/index_set.h>
+#include <deal.II/base/mpi.h>
+#include <deal.II/base/quadrature_lib.h>
+#include <deal.II/base/utilities.h>
+#include <deal.II/distributed/grid_refinement.h>
+#include <deal.II/distributed/tria.h>
+#include <deal.II/dofs/dof_handler.h>
+#include <deal.II/dofs/dof_tools.h>
+#include <deal.II/fe/fe_q.h>
+#include <deal.II/fe/fe_system.h>
+#include <deal.II/fe/fe_values.h>
+#include <deal.II/grid/grid_generator.h>
+#include <deal.II/grid/grid_refinement.h>
+#include <deal.II/grid/tria.h>
+#include <deal.II/lac/affine_constraints.h>
+#include <deal.II/lac/dynamic_sparsity_pattern.h>
+#include <deal.II/lac/solver_cg.h>
+#include <deal.II/lac/solver_control.h>
+#include <deal.II/lac/sparse_direct.h>
+#include <deal.II/lac/sparse_matrix.h>
+#include <deal.II/lac/sparsity_tools.h>
+#include <deal.II/lac/trilinos_precondition.h>
+#include <deal.II/lac/trilinos_solver.h>
+#include <deal.II/lac/trilinos_sparse_matrix.h>
+#include <deal.II/lac/trilinos_vector.h>
+#include <deal.II/lac/vector.h>
+#include <deal.II/numerics/data_out.h>
+#include <deal.II/numerics/data_postprocessor.h>
+#include <deal.II/numerics/error_estimator.h>
+#include <deal.II/numerics/vector_tools.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "fem_reference/fem.h"
+
+#include <Eigen/CholmodSupport>
+#include <Eigen/Sparse>
+
+namespace bbm::fem {
+
+using namespace dealii;
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int dim = 2;
+
+bool launched_by_mpirun() {
+  return std::getenv("OMPI_COMM_WORLD_SIZE") || std::getenv("PMI_SIZE") ||
+         std::getenv("PMIX_RANK");
+}
+
+bool mpi_active() {
+  int init = 0, fin = 0;
+  MPI_Initialized(&init);
+  MPI_Finalized(&fin);
+  return init && !fin;
+}
+
+int world_size() {
+  if (!mpi_active()) return 1;
+  int n = 1;
+  MPI_Comm_size(MPI_COMM_WORLD, &n);
+  return n;
+}
+
+// sigma_xx, sigma_yy, tau_xy and von Mises (plane stress) from the displacement gradient,
+// at every output point: what ParaView shows beside the DEM's particle stresses.
+class StressPostprocessor : public DataPostprocessor<dim> {
+ public:
+  explicit StressPostprocessor(Lame l) : l_(l) {}
+  void evaluate_vector_field(const DataPostprocessorInputs::Vector<dim>& in,
+                             std::vector<Vector<double>>& out) const override {
+    for (unsigned int q = 0; q < in.solution_gradients.size(); ++q) {
+      const auto& g = in.solution_gradients[q];
+      const double exx = g[0][0], eyy = g[1][1], exy = 0.5 * (g[0][1] + g[1][0]);
+      const double tr = exx + eyy;
+      const double sxx = l_.lambda * tr + 2 * l_.mu * exx, syy = l_.lambda * tr + 2 * l_.mu * eyy,
+                   sxy = 2 * l_.mu * exy;
+      out[q](0) = sxx;
+      out[q](1) = syy;
+      out[q](2) = sxy;
+      out[q](3) = std::sqrt(sxx * sxx - sxx * syy + syy * syy + 3 * sxy * sxy);
+    }
+  }
+  std::vector<std::string> get_names() const override {
+    return {"sigma_xx", "sigma_yy", "tau_xy", "von_mises"};
+  }
+  std::vector<DataComponentInterpretation::DataComponentInterpretation>
+  get_data_component_interpretation() const override {
+    return std::vector<DataComponentInterpretation::DataComponentInterpretation>(
+        4, DataComponentInterpretation::component_is_scalar);
+  }
+  UpdateFlags get_needed_update_flags() const override { return update_gradients; }
+
+ private:
+  Lame l_;
+};
+
+// Base mesh: the rectangle in about-square cells, one across the shorter side; boundary ids
+// 0 left, 1 right, 2 bottom, 3 top (colorize), which are bbm::Edge's values.
+template <class Tria>
+void make_base_mesh(Tria& tria, const Geometry& g) {
+  const double h = std::min(g.width, g.height);
+  const unsigned nx = std::max(1u, static_cast<unsigned>(std::lround(g.width / h)));
+  const unsigned ny = std::max(1u, static_cast<unsigned>(std::lround(g.height / h)));
+  GridGenerator::subdivided_hyper_rectangle(tria, {nx, ny}, Point<dim>(0, 0),
+                                            Point<dim>(g.width, g.height), true);
+}
+
+ComponentMask support_mask(const FESystem<dim>& fe, SupportKind k) {
+  const FEValuesExtractors::Scalar ux(0), uy(1);
+  switch (k) {
+    case SupportKind::fixed:
+    case SupportKind::pinned: return fe.component_mask(FEValuesExtractors::Vector(0));
+    case SupportKind::roller_x: return fe.component_mask(uy);
+    case SupportKind::roller_y: return fe.component_mask(ux);
+    case SupportKind::none: break;
+  }
+  return ComponentMask(2, false);
+}
+
+// Cell-local contributions shared by both paths: stiffness, edge tractions.
+struct LocalAssembler {
+  const FESystem<dim>& fe;
+  Lame lame;
+  const Scene& scene;
+  QGauss<dim> quad;
+  QGauss<dim - 1> face_quad;
+  FEValues<dim> fv;
+  FEFaceValues<dim> ffv;
+  FullMatrix<double> Ke;
+  Vector<double> fe_rhs;
+  const FEValuesExtractors::Vector disp{0};
+
+  LocalAssembler(const FESystem<dim>& fe_, Lame l, const Scene& s)
+      : fe(fe_),
+        lame(l),
+        scene(s),
+        quad(fe_.degree + 1),
+        face_quad(fe_.degree + 1),
+        fv(fe_, quad, update_gradients | update_JxW_values),
+        ffv(fe_, face_quad, update_values | update_JxW_values),
+        Ke(fe_.n_dofs_per_cell(), fe_.n_dofs_per_cell()),
+        fe_rhs(fe_.n_dofs_per_cell()) {}
+
+  template <class Cell>
+  void run(const Cell& cell) {
+    fv.reinit(cell);
+    Ke = 0;
+    fe_rhs = 0;
+    const unsigned n = fe.n_dofs_per_cell();
+    for (unsigned q = 0; q < quad.size(); ++q) {
+      const double JxW = fv.JxW(q);
+      for (unsigned i = 0; i < n; ++i) {
+        const SymmetricTensor<2, dim> ei = fv[disp].symmetric_gradient(i, q);
+        const double di = trace(ei);
+        for (unsigned j = i; j < n; ++j) {
+          const SymmetricTensor<2, dim> ej = fv[disp].symmetric_gradient(j, q);
+          // a(u, v) = lambda div u div v + 2 mu eps(u) : eps(v)
+          Ke(i, j) += (lame.lambda * di * trace(ej) + 2 * lame.mu * (ei * ej)) * JxW;
+        }
+      }
+    }
+    for (unsigned i = 0; i < n; ++i)
+      for (unsigned j = 0; j < i; ++j) Ke(i, j) = Ke(j, i);
+    for (const auto f : cell->face_indices()) {
+      if (!cell->face(f)->at_boundary()) continue;
+      const auto id = cell->face(f)->boundary_id();
+      if (id > 3) continue;
+      const EdgeLoad& load = scene.load(static_cast<Edge>(id));
+      if (!load.present) continue;
+      ffv.reinit(cell, f);
+      // Traction = line load / thickness [Pa]; the 2D problem is per unit thickness.
+      const Tensor<1, dim> t({load.line_load.x / scene.geometry.thickness,
+                              load.line_load.y / scene.geometry.thickness});
+      for (unsigned q = 0; q < face_quad.size(); ++q)
+        for (unsigned i = 0; i < n; ++i) fe_rhs(i) += ffv[disp].value(i, q) * t * ffv.JxW(q);
+    }
+  }
+};
+
+// Fill the CellField of every cell the caller owns: u and sigma at the (p+1)^2 Gauss points.
+template <class DH, class Vec>
+void extract(const DH& dh, const FESystem<dim>& fe, Lame lame, const Vec& u,
+             CellField& field) {
+  const int p = fe.degree, n = p + 1;
+  QGauss<1> q1(n);
+  QGauss<dim> q2(n);  // tensor product, x fastest: index a + n b
+  field.degree = p;
+  field.nodes.clear();
+  for (unsigned k = 0; k < q1.size(); ++k) field.nodes.push_back(q1.point(k)[0]);
+  FEValues<dim> fv(fe, q2, update_values | update_gradients | update_quadrature_points);
+  const FEValuesExtractors::Vector disp(0);
+  std::vector<Tensor<1, dim>> val(q2.size());
+  std::vector<SymmetricTensor<2, dim>> eps(q2.size());
+  for (const auto& cell : dh.active_cell_iterators()) {
+    if (!cell->is_locally_owned()) continue;
+    fv.reinit(cell);
+    fv[disp].get_function_values(u, val);
+    fv[disp].get_function_symmetric_gradients(u, eps);
+    const Point<dim> lo = cell->vertex(0), hi = cell->vertex(3);
+    field.box.push_back({lo[0], hi[0], lo[1], hi[1]});
+    const size_t base = field.values.size();
+    field.values.resize(base + kComponents * n * n);
+    for (unsigned q = 0; q < q2.size(); ++q) {
+      const double tr = trace(eps[q]);
+      const double s[kComponents] = {val[q][0], val[q][1],
+                                     lame.lambda * tr + 2 * lame.mu * eps[q][0][0],
+                                     lame.lambda * tr + 2 * lame.mu * eps[q][1][1],
+                                     2 * lame.mu * eps[q][0][1]};
+      for (int c = 0; c < kComponents; ++c) field.values[base + c * n * n + q] = s[c];
+    }
+  }
+}
+
+void check_field(const CellField& f) {
+  for (double v : f.values)
+    if (!std::isfinite(v)) throw SolverError("FEM: the solution has non-finite values");
+}
+
+// K u = rhs by CHOLMOD's supernodal Cholesky (K is symmetric positive definite once the
+// constraints are applied). The upper triangle of deal.II's CSR rows is the lower triangle in
+// compressed columns, copied straight into Eigen's arrays (no triplets: on this machine fresh
+// memory is expensive).
+void solve_cholmod(const SparseMatrix<double>& K, const Vector<double>& rhs, Vector<double>& u) {
+  const SparsityPattern& sp = K.get_sparsity_pattern();
+  const int n = static_cast<int>(K.m());
+  Eigen::SparseMatrix<double> L(n, n);
+  std::vector<int> outer(n + 1, 0);
+  for (int r = 0; r < n; ++r) {
+    int count = 0;
+    for (auto it = sp.begin(r); it != sp.end(r); ++it) count += static_cast<int>(it->column()) >= r;
+    outer[r + 1] = outer[r] + count;
+  }
+  L.resizeNonZeros(outer[n]);
+  std::copy(outer.begin(), outer.end(), L.outerIndexPtr());
+  std::vector<std::pair<int, double>> row;
+  for (int r = 0; r < n; ++r) {
+    row.clear();
+    for (auto it = K.begin(r); it != K.end(r); ++it)
+      if (static_cast<int>(it->column()) >= r) row.emplace_back(it->column(), it->value());
+    std::sort(row.begin(), row.end());
+    for (size_t k = 0; k < row.size(); ++k) {
+      L.innerIndexPtr()[outer[r] + k] = row[k].first;
+      L.valuePtr()[outer[r] + k] = row[k].second;
+    }
+  }
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> chol(L);
+  if (chol.info() != Eigen::Success)
+    throw SolverError("FEM: CHOLMOD Cholesky failed (the stiffness is not positive definite: "
+                      "a mechanism the support check did not catch)");
+  Eigen::Map<const Eigen::VectorXd> b(rhs.begin(), n);
+  Eigen::Map<Eigen::VectorXd>(u.begin(), n) = chol.solve(b);
+}
+
+std::string temp_name(const std::string& path) {
+  return path + ".tmp." + std::to_string(::getpid());
+}
+
+void commit(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw InputError(path, "", "cannot move the output file into place (" + ec.message() + ")");
+  }
+}
+
+}  // namespace
+
+// -------------------------------------------------------------------------------------------
+// The solver.
+
+struct Solver::Impl {
+  const Scene& scene;
+  SolveOptions opt;
+  Lame lame_c;
+  FESystem<dim> fe;
+  int level = 0;
+  bool parallel = false;
+  std::unique_ptr<Triangulation<dim>> tria;
+  std::unique_ptr<parallel::distributed::Triangulation<dim>> ptria;
+  Vector<float> last_indicators;  // Kelly, per active cell (serial) / locally owned (MPI)
+  // The last solution, kept for output (the DoFHandler must outlive its vectors).
+  std::unique_ptr<DoFHandler<dim>> last_dh;
+  Vector<double> last_u;
+  std::unique_ptr<TrilinosWrappers::MPI::Vector> last_ug;  // MPI only: Trilinos needs MPI up
+
+  Impl(const Scene& s, const SolveOptions& o)
+      : scene(s),
+        opt(o),
+        lame_c(lame(s.material.young, s.material.poisson, o.plane_strain)),
+        fe(FE_Q<dim>(o.degree), dim) {
+    parallel = world_size() > 1;
+    if (parallel) {
+      ptria = std::make_unique<parallel::distributed::Triangulation<dim>>(MPI_COMM_WORLD);
+      make_base_mesh(*ptria, s.geometry);
+    } else {
+      tria = std::make_unique<Triangulation<dim>>();
+      make_base_mesh(*tria, s.geometry);
+    }
+  }
+
+  Triangulation<dim>& mesh() { return parallel ? *ptria : *tria; }
+
+  template <class DH>
+  void make_constraints(const DH& dh, AffineConstraints<double>& c) {
+    DoFTools::make_hanging_node_constraints(dh, c);
+    for (Edge e : kAllEdges) {
+      const SupportKind k = scene.support(e);
+      if (k == SupportKind::none) continue;
+      VectorTools::interpolate_boundary_values(dh, static_cast<types::boundary_id>(e),
+                                               Functions::ZeroFunction<dim>(dim), c,
+                                               support_mask(fe, k));
+    }
+    c.close();
+  }
+
+  std::vector<std::string> output(const DoFHandler<dim>& dh, const Vector<double>& u,
+                                  std::string path = "") {
+    if (path.empty()) path = opt.vtu_path;
+    DataOut<dim> out;
+    out.attach_dof_handler(dh);
+    std::vector<DataComponentInterpretation::DataComponentInterpretation> interp(
+        dim, DataComponentInterpretation::component_is_part_of_vector);
+    out.add_data_vector(u, std::vector<std::string>(dim, "displacement"),
+                        DataOut<dim>::type_dof_data, interp);
+    StressPostprocessor post(lame_c);
+    out.add_data_vector(u, post);
+    out.build_patches(fe.degree);
+    const std::string tmp = temp_name(path);
+    {
+      std::ofstream f(tmp);
+      if (!f) throw InputError(path, "", "cannot write the VTK file");
+      out.write_vtu(f);
+      if (!f) throw InputError(path, "", "writing the VTK file failed");
+    }
+    commit(tmp, path);
+    return {path};
+  }
+
+  LevelSolution solve_serial() {
+    const auto t0 = std::chrono::steady_clock::now();
+    last_dh.reset();
+    last_dh = std::make_unique<DoFHandler<dim>>(*tria);
+    DoFHandler<dim>& dh = *last_dh;
+    dh.distribute_dofs(fe);
+    AffineConstraints<double> constraints;
+    make_constraints(dh, constraints);
+    DynamicSparsityPattern dsp(dh.n_dofs());
+    DoFTools::make_sparsity_pattern(dh, dsp, constraints, false);
+    SparsityPattern sp;
+    sp.copy_from(dsp);
+    SparseMatrix<double> K(sp);
+    Vector<double> rhs(dh.n_dofs()), u(dh.n_dofs());
+    LocalAssembler la(fe, lame_c, scene);
+    std::vector<types::global_dof_index> dofs(fe.n_dofs_per_cell());
+    for (const auto& cell : dh.active_cell_iterators()) {
+      la.run(cell);
+      cell->get_dof_indices(dofs);
+      constraints.distribute_local_to_global(la.Ke, la.fe_rhs, dofs, K, rhs);
+    }
+    if (opt.direct_solver == "umfpack") {
+      SparseDirectUMFPACK direct;
+      try {
+        direct.initialize(K);
+        direct.vmult(u, rhs);
+      } catch (const std::exception& e) {
+        throw SolverError(std::string("FEM: UMFPACK failed: ") + e.what());
+      }
+    } else {
+      solve_cholmod(K, rhs, u);
+    }
+    constraints.distribute(u);
+    Vector<double> res(dh.n_dofs());
+    K.vmult(res, u);
+    res -= rhs;
+    // Constrained rows hold the constraint, not the equation: measure the others only.
+    for (types::global_dof_index d = 0; d < dh.n_dofs(); ++d)
+      if (constraints.is_constrained(d)) res(d) = 0;
+    const double rel = res.l2_norm() / std::max(rhs.l2_norm(), 1e-300);
+    if (!(rel < 1e-8)) {
+      std::ostringstream s;
+      s << "FEM: UMFPACK solve left a relative residual " << rel << " (expected < 1e-8)";
+      throw SolverError(s.str());
+    }
+    LevelSolution out;
+    out.level = level;
+    out.dofs = dh.n_dofs();
+    out.cells = tria->n_active_cells();
+    out.solver = opt.direct_solver;
+    last_indicators.reinit(tria->n_active_cells());
+    KellyErrorEstimator<dim>::estimate(dh, QGauss<dim - 1>(fe.degree + 1), {}, u,
+                                       last_indicators);
+    out.kelly_estimate = last_indicators.l2_norm();
+    CellField field;
+    extract(dh, fe, lame_c, u, field);
+    check_field(field);
+    last_u = u;
+    if (!opt.vtu_path.empty()) output(dh, u);
+    out.sampler = Sampler(std::move(field), scene.geometry.thickness);
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  }
+
+  LevelSolution solve_parallel() {
+    const auto t0 = std::chrono::steady_clock::now();
+    MPI_Comm comm = MPI_COMM_WORLD;
+    last_ug.reset();
+    last_dh.reset();
+    last_dh = std::make_unique<DoFHandler<dim>>(*ptria);
+    DoFHandler<dim>& dh = *last_dh;
+    dh.distribute_dofs(fe);
+    const IndexSet owned = dh.locally_owned_dofs();
+    IndexSet relevant;
+    DoFTools::extract_locally_relevant_dofs(dh, relevant);
+    AffineConstraints<double> constraints(relevant);
+    make_constraints(dh, constraints);
+    DynamicSparsityPattern dsp(relevant);
+    DoFTools::make_sparsity_pattern(dh, dsp, constraints, false);
+    SparsityTools::distribute_sparsity_pattern(dsp, owned, comm, relevant);
+    TrilinosWrappers::SparseMatrix K;
+    K.reinit(owned, owned, dsp, comm);
+    TrilinosWrappers::MPI::Vector rhs(owned, comm), u(owned, comm);
+    LocalAssembler la(fe, lame_c, scene);
+    std::vector<types::global_dof_index> dofs(fe.n_dofs_per_cell());
+    for (const auto& cell : dh.active_cell_iterators()) {
+      if (!cell->is_locally_owned()) continue;
+      la.run(cell);
+      cell->get_dof_indices(dofs);
+      constraints.distribute_local_to_global(la.Ke, la.fe_rhs, dofs, K, rhs);
+    }
+    K.compress(VectorOperation::add);
+    rhs.compress(VectorOperation::add);
+
+    TrilinosWrappers::PreconditionAMG amg;
+    TrilinosWrappers::PreconditionAMG::AdditionalData data;
+    data.elliptic = true;
+    data.higher_order_elements = fe.degree > 1;
+    data.smoother_sweeps = 2;
+    data.aggregation_threshold = 0.02;
+    std::vector<std::vector<bool>> modes;
+    DoFTools::extract_constant_modes(dh, ComponentMask(), modes);
+    data.constant_modes = modes;
+    amg.initialize(K, data);
+    // Tight enough that 2 ranks reproduce the serial direct solve to 1e-8 relative. deal.II's
+    // CG (AztecOO's gives up with "loss of precision" near round-off).
+    SolverControl control(20000, 1e-13 * rhs.l2_norm());
+    SolverCG<TrilinosWrappers::MPI::Vector> cg(control);
+    try {
+      cg.solve(K, u, rhs, amg);
+    } catch (const SolverControl::NoConvergence& e) {
+      std::ostringstream s;
+      s << "FEM: CG + AMG did not converge in " << e.last_step
+        << " iterations: relative residual " << e.last_residual / rhs.l2_norm()
+        << " (asked 1e-13)";
+      throw SolverError(s.str());
+    } catch (const std::exception& e) {
+      throw SolverError(std::string("FEM: CG + AMG failed: ") + e.what());
+    }
+    constraints.distribute(u);
+    TrilinosWrappers::MPI::Vector ug(owned, relevant, comm);
+    ug = u;
+
+    LevelSolution out;
+    out.level = level;
+    out.dofs = dh.n_dofs();
+    out.cells = ptria->n_global_active_cells();
+    out.ranks = Utilities::MPI::n_mpi_processes(comm);
+    out.solver = "cg+amg";
+    out.iterations = control.last_step();
+    last_indicators.reinit(ptria->n_active_cells());
+    KellyErrorEstimator<dim>::estimate(dh, QGauss<dim - 1>(fe.degree + 1), {}, ug,
+                                       last_indicators);
+    double local = 0;
+    for (const auto& cell : dh.active_cell_iterators())
+      if (cell->is_locally_owned())
+        local += std::pow(last_indicators[cell->active_cell_index()], 2);
+    out.kelly_estimate = std::sqrt(Utilities::MPI::sum(local, comm));
+
+    CellField mine;
+    extract(dh, fe, lame_c, ug, mine);
+    // Every rank gets the whole field, so every question can be asked anywhere.
+    const auto boxes = Utilities::MPI::all_gather(comm, mine.box);
+    const auto values = Utilities::MPI::all_gather(comm, mine.values);
+    CellField field;
+    field.degree = mine.degree;
+    field.nodes = mine.nodes;
+    for (size_t r = 0; r < boxes.size(); ++r) {
+      field.box.insert(field.box.end(), boxes[r].begin(), boxes[r].end());
+      field.values.insert(field.values.end(), values[r].begin(), values[r].end());
+    }
+    check_field(field);
+    last_ug = std::make_unique<TrilinosWrappers::MPI::Vector>(ug);
+    if (!opt.vtu_path.empty()) output_parallel(dh, ug);
+    out.sampler = Sampler(std::move(field), scene.geometry.thickness);
+    out.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return out;
+  }
+
+  std::vector<std::string> output_parallel(const DoFHandler<dim>& dh,
+                                           const TrilinosWrappers::MPI::Vector& u,
+                                           std::string path = "") {
+    if (path.empty()) path = opt.vtu_path;
+    MPI_Comm comm = MPI_COMM_WORLD;
+    DataOut<dim> out;
+    out.attach_dof_handler(dh);
+    std::vector<DataComponentInterpretation::DataComponentInterpretation> interp(
+        dim, DataComponentInterpretation::component_is_part_of_vector);
+    out.add_data_vector(u, std::vector<std::string>(dim, "displacement"),
+                        DataOut<dim>::type_dof_data, interp);
+    StressPostprocessor post(lame_c);
+    out.add_data_vector(u, post);
+    out.build_patches(fe.degree);
+    const fs::path target(path);
+    std::vector<std::string> files;
+    const std::string stem = target.stem().string();
+    const int rank = Utilities::MPI::this_mpi_process(comm);
+    const int size = Utilities::MPI::n_mpi_processes(comm);
+    const std::string piece = (target.parent_path() / (stem + "_" + std::to_string(rank) + ".vtu"))
+                                  .string();
+    {
+      const std::string tmp = temp_name(piece);
+      std::ofstream f(tmp);
+      out.write_vtu(f);
+      f.close();
+      commit(tmp, piece);
+      files.push_back(piece);
+    }
+    MPI_Barrier(comm);
+    if (rank == 0) {
+      std::vector<std::string> names;
+      for (int r = 0; r < size; ++r) names.push_back(stem + "_" + std::to_string(r) + ".vtu");
+      const std::string pvtu = (target.parent_path() / (stem + ".pvtu")).string();
+      const std::string tmp = temp_name(pvtu);
+      std::ofstream f(tmp);
+      out.write_pvtu_record(f, names);
+      f.close();
+      commit(tmp, pvtu);
+      files.push_back(pvtu);
+    }
+    return files;
+  }
+
+  void refine() {
+    last_ug.reset();  // the stored solution belongs to the mesh about to change
+    last_u.reinit(0);
+    last_dh.reset();
+    if (!opt.adaptive || last_indicators.size() == 0) {
+      mesh().refine_global(1);
+    } else if (parallel) {
+      parallel::distributed::GridRefinement::refine_and_coarsen_fixed_number(
+          *ptria, last_indicators, 0.3, 0.0);
+      ptria->execute_coarsening_and_refinement();
+    } else {
+      GridRefinement::refine_and_coarsen_fixed_number(*tria, last_indicators, 0.3, 0.0);
+      tria->execute_coarsening_and_refinement();
+    }
+    ++level;
+  }
+};
+
+Solver::Solver(const Scene& s, const SolveOptions& o) : impl_(std::make_unique<Impl>(s, o)) {}
+Solver::~Solver() = default;
+LevelSolution Solver::solve() {
+  return impl_->parallel ? impl_->solve_parallel() : impl_->solve_serial();
+}
+void Solver::refine() { impl_->refine(); }
+std::vector<std::string> Solver::write_vtu(const std::string& path) {
+  if (!impl_->last_dh) throw SolverError("FEM: nothing solved yet to write");
+  return impl_->parallel ? impl_->output_parallel(*impl_->last_dh, *impl_->last_ug, path)
+                         : impl_->output(*impl_->last_dh, impl_->last_u, path);
+}
+int Solver::level() const { return impl_->level; }
+
+LevelSolution solve_level(const Scene& s, int level, const SolveOptions& o) {
+  SolveOptions uniform = o;
+  uniform.adaptive = false;
+  Solver solver(s, uniform);
+  for (int l = 0; l < level; ++l) solver.refine();
+  return solver.solve();
+}
+
+// -------------------------------------------------------------------------------------------
+// MPI.
+
+struct MpiSession::Impl {
+  std::unique_ptr<Utilities::MPI::MPI_InitFinalize> init;
+};
+
+MpiSession::MpiSession(int& argc, char**& argv, bool force) : impl_(std::make_unique<Impl>()) {
+  if (force || launched_by_mpirun())
+    impl_->init = std::make_unique<Utilities::MPI::MPI_InitFinalize>(argc, argv, 1);
+}
+MpiSession::~MpiSession() = default;
+int MpiSession::rank() {
+  if (!mpi_active()) return 0;
+  int r = 0;
+  MPI_Comm_rank(MPI_COMM_WORLD, &r);
+  return r;
+}
+int MpiSession::size() { return world_size(); }
+
+// -------------------------------------------------------------------------------------------
+// Manufactured solution.
+
+namespace {
+
+// u = (sin(pi x) sin(pi y), x (1 - x) y (1 - y)), zero on the unit square's boundary.
+class Exact : public Function<dim> {
+ public:
+  Exact() : Function<dim>(dim) {}
+  double value(const Point<dim>& p, unsigned c) const override {
+    const double x = p[0], y = p[1];
+    return c == 0 ? std::sin(M_PI * x) * std::sin(M_PI * y) : x * (1 - x) * y * (1 - y);
+  }
+  Tensor<1, dim> gradient(const Point<dim>& p, unsigned c) const override {
+    const double x = p[0], y = p[1];
+    Tensor<1, dim> g;
+    if (c == 0) {
+      g[0] = M_PI * std::cos(M_PI * x) * std::sin(M_PI * y);
+      g[1] = M_PI * std::sin(M_PI * x) * std::cos(M_PI * y);
+    } else {
+      g[0] = (1 - 2 * x) * y * (1 - y);
+      g[1] = x * (1 - x) * (1 - 2 * y);
+    }
+    return g;
+  }
+};
+
+// f = -div sigma = -[(lambda + mu) grad div u + mu laplace u], by hand from Exact.
+Tensor<1, dim> body_force(const Point<dim>& p, Lame l) {
+  const double x = p[0], y = p[1];
+  const double ss = std::sin(M_PI * x) * std::sin(M_PI * y);
+  const double cc = std::cos(M_PI * x) * std::cos(M_PI * y);
+  const double gdx = -M_PI * M_PI * ss + (1 - 2 * x) * (1 - 2 * y);
+  const double gdy = M_PI * M_PI * cc - 2 * x * (1 - x);
+  const double lapx = -2 * M_PI * M_PI * ss, lapy = -2 * y * (1 - y) - 2 * x * (1 - x);
+  Tensor<1, dim> f;
+  f[0] = -((l.lambda + l.mu) * gdx + l.mu * lapx);
+  f[1] = -((l.lambda + l.mu) * gdy + l.mu * lapy);
+  return f;
+}
+
+}  // namespace
+
+ManufacturedErrors manufactured_study(int degree, int levels) {
+  const Lame l{1.5, 1.0};
+  ManufacturedErrors out;
+  Triangulation<dim> tria;
+  GridGenerator::hyper_cube(tria, 0, 1);
+  tria.refine_global(1);
+  FESystem<dim> fe(FE_Q<dim>(degree), dim);
+  const FEValuesExtractors::Vector disp(0);
+  for (int lev = 0; lev < levels; ++lev) {
+    if (lev) tria.refine_global(1);
+    DoFHandler<dim> dh(tria);
+    dh.distribute_dofs(fe);
+    AffineConstraints<double> c;
+    VectorTools::interpolate_boundary_values(dh, 0, Functions::ZeroFunction<dim>(dim), c);
+    c.close();
+    DynamicSparsityPattern dsp(dh.n_dofs());
+    DoFTools::make_sparsity_pattern(dh, dsp, c, false);
+    SparsityPattern sp;
+    sp.copy_from(dsp);
+    SparseMatrix<double> K(sp);
+    Vector<double> rhs(dh.n_dofs()), u(dh.n_dofs());
+    QGauss<dim> quad(degree + 2);
+    FEValues<dim> fv(fe, quad, update_values | update_gradients | update_JxW_values |
+                                   update_quadrature_points);
+    const unsigned n = fe.n_dofs_per_cell();
+    FullMatrix<double> Ke(n, n);
+    Vector<double> fe_rhs(n);
+    std::vector<types::global_dof_index> dofs(n);
+    for (const auto& cell : dh.active_cell_iterators()) {
+      fv.reinit(cell);
+      Ke = 0;
+      fe_rhs = 0;
+      for (unsigned q = 0; q < quad.size(); ++q) {
+        const Tensor<1, dim> f = body_force(fv.quadrature_point(q), l);
+        for (unsigned i = 0; i < n; ++i) {
+          const auto ei = fv[disp].symmetric_gradient(i, q);
+          for (unsigned j = 0; j < n; ++j) {
+            const auto ej = fv[disp].symmetric_gradient(j, q);
+            Ke(i, j) += (l.lambda * trace(ei) * trace(ej) + 2 * l.mu * (ei * ej)) * fv.JxW(q);
+          }
+          fe_rhs(i) += fv[disp].value(i, q) * f * fv.JxW(q);
+        }
+      }
+      cell->get_dof_indices(dofs);
+      c.distribute_local_to_global(Ke, fe_rhs, dofs, K, rhs);
+    }
+    SparseDirectUMFPACK direct;
+    direct.initialize(K);
+    direct.vmult(u, rhs);
+    c.distribute(u);
+    Vector<float> diff(tria.n_active_cells());
+    const Exact exact;
+    VectorTools::integrate_difference(dh, u, exact, diff, QGauss<dim>(degree + 3),
+                                      VectorTools::L2_norm);
+    const double l2 = VectorTools::compute_global_error(tria, diff, VectorTools::L2_norm);
+    VectorTools::integrate_difference(dh, u, exact, diff, QGauss<dim>(degree + 3),
+                                      VectorTools::H1_seminorm);
+    const double h1 = VectorTools::compute_global_error(tria, diff, VectorTools::H1_seminorm);
+    out.h.push_back(1.0 / std::pow(2.0, lev + 1));
+    out.l2.push_back(l2);
+    out.h1.push_back(h1);
+    out.dofs.push_back(dh.n_dofs());
+  }
+  return out;
+}
+
+}  // namespace bbm::fem

@@ -1,0 +1,383 @@
+// Questions asked of a solved FEM field, and the convergence bookkeeping. No deal.II here.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "fem_reference/fem.h"
+
+namespace bbm::fem {
+
+Lame lame(double E, double nu, bool plane_strain) {
+  Lame l;
+  l.mu = E / (2.0 * (1.0 + nu));
+  l.lambda = E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+  // Plane stress (sigma_zz = 0) eliminates eps_zz: lambda* = 2 lambda mu / (lambda + 2 mu).
+  if (!plane_strain) l.lambda = 2.0 * l.lambda * l.mu / (l.lambda + 2.0 * l.mu);
+  return l;
+}
+
+namespace {
+
+// Gauss-Legendre nodes and weights on [0, 1] (Newton on the Legendre recurrence).
+void gauss01(int n, std::vector<double>& x, std::vector<double>& w) {
+  x.resize(n);
+  w.resize(n);
+  for (int i = 0; i < n; ++i) {
+    double z = std::cos(M_PI * (i + 0.75) / (n + 0.5)), dp = 1;
+    for (int it = 0; it < 100; ++it) {
+      double p0 = 1, p1 = z;
+      for (int k = 2; k <= n; ++k) {
+        const double pk = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+        p0 = p1;
+        p1 = pk;
+      }
+      if (n == 1) p1 = z, p0 = 1;
+      dp = n * (z * p1 - p0) / (z * z - 1);
+      const double dz = p1 / dp;
+      z -= dz;
+      if (std::abs(dz) < 1e-16) break;
+    }
+    x[i] = 0.5 * (1 - z);
+    w[i] = 1.0 / ((1 - z * z) * dp * dp);
+  }
+}
+
+struct GaussTable {
+  std::vector<double> x, w;
+  explicit GaussTable(int n) { gauss01(n, x, w); }
+};
+
+void lagrange(const std::vector<double>& nodes, double t, double* out) {
+  const int n = static_cast<int>(nodes.size());
+  for (int a = 0; a < n; ++a) {
+    double v = 1;
+    for (int b = 0; b < n; ++b)
+      if (b != a) v *= (t - nodes[b]) / (nodes[a] - nodes[b]);
+    out[a] = v;
+  }
+}
+
+constexpr int kMaxNodes = 8;
+
+}  // namespace
+
+Sampler::Sampler(CellField field, double thickness) : f_(std::move(field)), b_(thickness) {
+  if (f_.box.empty()) return;
+  double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, hmin = INFINITY;
+  for (const auto& c : f_.box) {
+    x0 = std::min(x0, c[0]);
+    x1 = std::max(x1, c[1]);
+    y0 = std::min(y0, c[2]);
+    y1 = std::max(y1, c[3]);
+    hmin = std::min({hmin, c[1] - c[0], c[3] - c[2]});
+  }
+  gx0_ = x0;
+  gy0_ = y0;
+  gnx_ = std::max(1, std::min(4096, static_cast<int>((x1 - x0) / hmin)));
+  gny_ = std::max(1, std::min(4096, static_cast<int>((y1 - y0) / hmin)));
+  gdx_ = (x1 - x0) / gnx_;
+  gdy_ = (y1 - y0) / gny_;
+  buckets_.assign(static_cast<size_t>(gnx_) * gny_, {});
+  for (int c = 0; c < f_.cells(); ++c) {
+    const auto& b = f_.box[c];
+    const double e = 1e-9 * std::max(gdx_, gdy_);
+    const int i0 = std::max(0, static_cast<int>((b[0] - e - gx0_) / gdx_));
+    const int i1 = std::min(gnx_ - 1, static_cast<int>((b[1] + e - gx0_) / gdx_));
+    const int j0 = std::max(0, static_cast<int>((b[2] - e - gy0_) / gdy_));
+    const int j1 = std::min(gny_ - 1, static_cast<int>((b[3] + e - gy0_) / gdy_));
+    for (int j = j0; j <= j1; ++j)
+      for (int i = i0; i <= i1; ++i) buckets_[static_cast<size_t>(j) * gnx_ + i].push_back(c);
+  }
+}
+
+std::vector<int> Sampler::cells_near(double x0, double x1, double y0, double y1) const {
+  std::vector<int> out;
+  if (buckets_.empty()) return out;
+  const double e = 1e-9 * std::max(gdx_, gdy_);
+  const int i0 = std::max(0, static_cast<int>(std::floor((x0 - e - gx0_) / gdx_)));
+  const int i1 = std::min(gnx_ - 1, static_cast<int>(std::floor((x1 + e - gx0_) / gdx_)));
+  const int j0 = std::max(0, static_cast<int>(std::floor((y0 - e - gy0_) / gdy_)));
+  const int j1 = std::min(gny_ - 1, static_cast<int>(std::floor((y1 + e - gy0_) / gdy_)));
+  for (int j = j0; j <= j1; ++j)
+    for (int i = i0; i <= i1; ++i)
+      for (int c : buckets_[static_cast<size_t>(j) * gnx_ + i]) {
+        const auto& b = f_.box[c];
+        if (b[1] >= x0 - e && b[0] <= x1 + e && b[3] >= y0 - e && b[2] <= y1 + e)
+          out.push_back(c);
+      }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
+double Sampler::interp(int cell, int comp, double xi, double eta) const {
+  const int n = f_.degree + 1;
+  double lx[kMaxNodes], ly[kMaxNodes];
+  lagrange(f_.nodes, xi, lx);
+  lagrange(f_.nodes, eta, ly);
+  const double* v = &f_.values[(static_cast<size_t>(cell) * kComponents + comp) * n * n];
+  double s = 0;
+  for (int b = 0; b < n; ++b) {
+    double row = 0;
+    for (int a = 0; a < n; ++a) row += v[a + n * b] * lx[a];
+    s += row * ly[b];
+  }
+  return s;
+}
+
+std::array<double, 2> Sampler::displacement(double x, double y) const {
+  const std::vector<int> cells = cells_near(x, x, y, y);
+  std::array<double, 2> u{0, 0};
+  if (cells.empty()) return {NAN, NAN};
+  for (int c : cells) {
+    const auto& b = f_.box[c];
+    const double xi = (x - b[0]) / (b[1] - b[0]), eta = (y - b[2]) / (b[3] - b[2]);
+    u[0] += interp(c, kUx, xi, eta);
+    u[1] += interp(c, kUy, xi, eta);
+  }
+  u[0] /= cells.size();
+  u[1] /= cells.size();
+  return u;
+}
+
+std::array<double, 3> Sampler::stress(double x, double y) const {
+  const std::vector<int> cells = cells_near(x, x, y, y);
+  std::array<double, 3> s{0, 0, 0};
+  if (cells.empty()) return {NAN, NAN, NAN};
+  for (int c : cells) {
+    const auto& b = f_.box[c];
+    const double xi = (x - b[0]) / (b[1] - b[0]), eta = (y - b[2]) / (b[3] - b[2]);
+    for (int k = 0; k < 3; ++k) s[k] += interp(c, kSxx + k, xi, eta);
+  }
+  for (double& v : s) v /= cells.size();
+  return s;
+}
+
+std::array<double, 3> Sampler::disc_average(double cx, double cy, double r, double* area) const {
+  static const GaussTable gt(12);
+  const int n = f_.degree + 1;
+  std::array<double, 3> sum{0, 0, 0};
+  double A = 0;
+  for (int c : cells_near(cx - r, cx + r, cy - r, cy + r)) {
+    const auto& b = f_.box[c];
+    const double xa = std::max(b[0], cx - r), xb = std::min(b[1], cx + r);
+    if (!(xb > xa)) continue;
+    // Pieces in theta, x = cx + r sin(theta): the chord half-length r cos(theta) is smooth in
+    // theta, and a new piece starts where the circle crosses y = y0 or y = y1.
+    std::vector<double> th{std::asin(std::clamp((xa - cx) / r, -1.0, 1.0)),
+                           std::asin(std::clamp((xb - cx) / r, -1.0, 1.0))};
+    for (double yb : {b[2], b[3]}) {
+      const double d = yb - cy;
+      if (std::abs(d) >= r) continue;
+      const double t = std::acos(std::abs(d) / r);  // |x - cx| = r sin(t) where the chord ends
+      for (double cand : {t, -t})
+        if (cand > th[0] && cand < th[1]) th.push_back(cand);
+    }
+    std::sort(th.begin(), th.end());
+    double lx[kMaxNodes], ly[kMaxNodes];
+    for (size_t q = 0; q + 1 < th.size(); ++q) {
+      const double t0 = th[q], t1 = th[q + 1];
+      if (!(t1 > t0)) continue;
+      for (size_t g = 0; g < gt.x.size(); ++g) {
+        const double t = t0 + (t1 - t0) * gt.x[g];
+        const double x = cx + r * std::sin(t), half = r * std::cos(t);
+        const double wx = gt.w[g] * (t1 - t0) * r * std::cos(t);  // dx = r cos(t) dt
+        const double ylo = std::max(b[2], cy - half), yhi = std::min(b[3], cy + half);
+        if (!(yhi > ylo)) continue;
+        lagrange(f_.nodes, (x - b[0]) / (b[1] - b[0]), lx);
+        // The integrand is a polynomial of degree p in y: n = p + 1 Gauss points are exact.
+        static thread_local GaussTable gyn(1);
+        if (static_cast<int>(gyn.x.size()) != n) gyn = GaussTable(n);
+        for (int k = 0; k < n; ++k) {
+          const double y = ylo + (yhi - ylo) * gyn.x[k];
+          const double w = wx * gyn.w[k] * (yhi - ylo);
+          lagrange(f_.nodes, (y - b[2]) / (b[3] - b[2]), ly);
+          A += w;
+          for (int comp = 0; comp < 3; ++comp) {
+            const double* v =
+                &f_.values[(static_cast<size_t>(c) * kComponents + kSxx + comp) * n * n];
+            double s = 0;
+            for (int bb = 0; bb < n; ++bb) {
+              double row = 0;
+              for (int a = 0; a < n; ++a) row += v[a + n * bb] * lx[a];
+              s += row * ly[bb];
+            }
+            sum[comp] += w * s;
+          }
+        }
+      }
+    }
+  }
+  if (area) *area = A;
+  if (!(A > 0)) return {NAN, NAN, NAN};
+  for (double& v : sum) v /= A;
+  return sum;
+}
+
+Sampler::Extremes Sampler::extremes() const {
+  Extremes e;
+  e.sx_max = -INFINITY;
+  e.sx_min = INFINITY;
+  const int n = f_.degree + 1;
+  for (int c = 0; c < f_.cells(); ++c) {
+    auto visit = [&](double ux, double uy, double sxx, double sxy) {
+      (void)ux;
+      e.uy_abs_max = std::max(e.uy_abs_max, std::abs(uy));
+      e.sx_max = std::max(e.sx_max, sxx);
+      e.sx_min = std::min(e.sx_min, sxx);
+      e.txy_abs_max = std::max(e.txy_abs_max, std::abs(sxy));
+    };
+    for (int q = 0; q < n * n; ++q) {
+      const double* v = &f_.values[static_cast<size_t>(c) * kComponents * n * n];
+      visit(v[kUx * n * n + q], v[kUy * n * n + q], v[kSxx * n * n + q], v[kSxy * n * n + q]);
+    }
+    for (double xi : {0.0, 1.0})
+      for (double eta : {0.0, 1.0})
+        visit(interp(c, kUx, xi, eta), interp(c, kUy, xi, eta), interp(c, kSxx, xi, eta),
+              interp(c, kSxy, xi, eta));
+  }
+  return e;
+}
+
+Sampler::Resultants Sampler::section_at_x(double x) const {
+  static thread_local GaussTable g(1);
+  const int n = f_.degree + 1;
+  if (static_cast<int>(g.x.size()) != n + 1) g = GaussTable(n + 1);
+  double ymin = INFINITY, ymax = -INFINITY;
+  for (const auto& b : f_.box) {
+    ymin = std::min(ymin, b[2]);
+    ymax = std::max(ymax, b[3]);
+  }
+  const double yc = 0.5 * (ymin + ymax);
+  // Two partitions of the cut, cells to its left (x0 < x <= x1) and to its right
+  // (x0 <= x < x1); on a cell edge they differ, and the mean is taken.
+  Resultants side[2];
+  int used[2] = {0, 0};
+  const std::vector<int> cells = cells_near(x, x, ymin, ymax);
+  for (int s = 0; s < 2; ++s)
+    for (int c : cells) {
+      const auto& b = f_.box[c];
+      const bool in = s == 0 ? (b[0] < x && x <= b[1]) : (b[0] <= x && x < b[1]);
+      if (!in) continue;
+      ++used[s];
+      const double xi = (x - b[0]) / (b[1] - b[0]);
+      for (size_t k = 0; k < g.x.size(); ++k) {
+        const double eta = g.x[k], y = b[2] + eta * (b[3] - b[2]);
+        const double w = g.w[k] * (b[3] - b[2]) * b_;
+        const double sxx = interp(c, kSxx, xi, eta), sxy = interp(c, kSxy, xi, eta);
+        side[s].N += w * sxx;
+        side[s].V += w * sxy;
+        side[s].M -= w * sxx * (y - yc);
+      }
+    }
+  Resultants out;
+  int sides = 0;
+  for (int s = 0; s < 2; ++s)
+    if (used[s]) {
+      out.N += side[s].N;
+      out.V += side[s].V;
+      out.M += side[s].M;
+      ++sides;
+    }
+  if (sides == 0) return {NAN, NAN, NAN};
+  out.N /= sides;
+  out.V /= sides;
+  out.M /= sides;
+  return out;
+}
+
+double Sampler::mean_uy_along(double y) const {
+  static thread_local GaussTable g(1);
+  const int n = f_.degree + 1;
+  if (static_cast<int>(g.x.size()) != n + 1) g = GaussTable(n + 1);
+  double xmin = INFINITY, xmax = -INFINITY;
+  for (const auto& b : f_.box) {
+    xmin = std::min(xmin, b[0]);
+    xmax = std::max(xmax, b[1]);
+  }
+  double total[2] = {0, 0};
+  int used[2] = {0, 0};
+  const std::vector<int> cells = cells_near(xmin, xmax, y, y);
+  for (int s = 0; s < 2; ++s)
+    for (int c : cells) {
+      const auto& b = f_.box[c];
+      const bool in = s == 0 ? (b[2] < y && y <= b[3]) : (b[2] <= y && y < b[3]);
+      if (!in) continue;
+      ++used[s];
+      const double eta = (y - b[2]) / (b[3] - b[2]);
+      for (size_t k = 0; k < g.x.size(); ++k)
+        total[s] += g.w[k] * (b[1] - b[0]) * interp(c, kUy, g.x[k], eta);
+    }
+  double sum = 0;
+  int sides = 0;
+  for (int s = 0; s < 2; ++s)
+    if (used[s]) {
+      sum += total[s];
+      ++sides;
+    }
+  return sides ? sum / sides / (xmax - xmin) : NAN;
+}
+
+ConvergedMetric analyse_convergence(const std::vector<int>& levels, const std::vector<long>& dofs,
+                                    const std::vector<double>& values, double ratio) {
+  ConvergedMetric m;
+  const size_t n = values.size();
+  for (size_t k = 0; k < n; ++k) {
+    ConvergenceRow row;
+    row.level = levels[k];
+    row.dofs = dofs[k];
+    row.value = values[k];
+    row.change = k ? values[k] - values[k - 1] : NAN;
+    row.order = NAN;
+    if (k >= 2) {
+      const double d1 = std::abs(values[k - 1] - values[k - 2]), d2 = std::abs(row.change);
+      if (d1 > 0 && d2 > 0) row.order = std::log(d1 / d2) / std::log(ratio);
+    }
+    m.rows.push_back(row);
+  }
+  m.value = n ? values.back() : NAN;
+  m.extrapolated = m.value;
+  m.error_estimate = INFINITY;
+  m.order = n ? m.rows.back().order : NAN;
+  if (n < 2) return m;
+  const double scale = std::max(std::abs(m.value), 1e-300);
+  const double last = std::abs(m.rows.back().change);
+  // Changes at round-off level: the discrete answer no longer depends on the mesh (a patch
+  // test, or a quantity the element represents exactly).
+  if (last <= 1e-11 * scale && (n < 3 || std::abs(m.rows[n - 2].change) <= 1e-9 * scale)) {
+    m.exact = true;
+    m.error_estimate = last;
+    return m;
+  }
+  if (n < 3) return m;
+  const double p = m.order;
+  if (!(p > 0.3)) {  // changes not shrinking: no limit in sight
+    m.singular = true;
+    return m;
+  }
+  const double pc = std::min(p, 8.0);
+  m.extrapolated = m.value + m.rows.back().change / (std::pow(ratio, pc) - 1.0);
+  m.error_estimate = std::abs(m.extrapolated - m.value);
+  return m;
+}
+
+std::map<std::string, double> standard_metrics(const Scene& s, const Sampler& smp) {
+  const double W = s.geometry.width, H = s.geometry.height;
+  const Sampler::Extremes e = smp.extremes();
+  std::map<std::string, double> m{
+      {"uy_max_mm", e.uy_abs_max * 1e3},
+      {"sx_max_mpa", e.sx_max * 1e-6},
+      {"sx_min_mpa", e.sx_min * 1e-6},
+      {"txy_abs_mpa", e.txy_abs_max * 1e-6},
+      {"uy_mid_mm", smp.displacement(0.5 * W, 0.5 * H)[1] * 1e3},
+      {"uy_top_mean_mm", smp.mean_uy_along(H) * 1e3},
+      {"sx_mid_bottom_mpa", smp.stress(0.5 * W, 0.0)[0] * 1e-6},
+      {"sx_mid_top_mpa", smp.stress(0.5 * W, H)[0] * 1e-6},
+      {"v_quarter_kn", std::abs(smp.section_at_x(0.25 * W).V) * 1e-3},
+      {"m_mid_knm", std::abs(smp.section_at_x(0.5 * W).M) * 1e-3},
+      {"m_end_knm", std::abs(smp.section_at_x(0.0).M) * 1e-3},
+  };
+  return m;
+}
+
+}  // namespace bbm::fem

@@ -1,0 +1,58 @@
+// The convergence study: solve level after level until the metrics that decide it have
+// converged to the scene's tolerance (no deal.II here).
+#include <chrono>
+#include <cmath>
+
+#include "fem_reference/fem.h"
+
+namespace bbm::fem {
+
+Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
+               const std::set<std::string>& stop_on, int first_level) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Study st;
+  st.gated = stop_on;
+  SolveOptions quiet = o;
+  quiet.vtu_path.clear();  // only the finest level is written, once, at the end
+  Solver solver(s, quiet);
+  for (int l = 0; l < first_level; ++l) solver.refine();
+  std::vector<int> levels;
+  std::vector<long> dofs;
+  std::map<std::string, std::vector<double>> values;
+  while (true) {
+    LevelSolution ls = solver.solve();
+    st.levels.push_back({ls.level, ls.dofs, ls.cells, ls.wall_s, ls.kelly_estimate,
+                         ls.iterations});
+    levels.push_back(ls.level);
+    dofs.push_back(ls.dofs);
+    for (const auto& [k, v] : metrics(ls.sampler)) values[k].push_back(v);
+    // Mesh size ratio between the last two levels: 2 for uniform refinement; for adaptive
+    // meshes the effective h ~ N^(-1/2).
+    const size_t n = dofs.size();
+    const double ratio =
+        !o.adaptive || n < 2 ? 2.0 : std::sqrt(static_cast<double>(dofs[n - 1]) / dofs[n - 2]);
+    st.metrics.clear();
+    for (const auto& [k, v] : values) st.metrics[k] = analyse_convergence(levels, dofs, v, ratio);
+    for (const std::string& k : stop_on)
+      if (!st.metrics.count(k))
+        throw InputError(s.file, "fem.converge_on", "unknown metric \"" + k + "\"");
+    st.finest = std::move(ls);
+    bool done = n >= 3;
+    for (const std::string& k : stop_on) {
+      const ConvergedMetric& m = st.metrics.at(k);
+      if (m.singular) continue;  // never gated, never waited for
+      if (!(m.exact || m.error_estimate <= s.fem.tolerance * std::abs(m.value))) done = false;
+    }
+    if (done) {
+      st.reached_tolerance = true;
+      break;
+    }
+    if (solver.level() >= s.fem.refinements) break;
+    solver.refine();
+  }
+  if (!o.vtu_path.empty()) st.files = solver.write_vtu(o.vtu_path);
+  st.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return st;
+}
+
+}  // namespace bbm::fem

@@ -1,0 +1,117 @@
+// FEM reference verification (label accuracy): convergence rates on a manufactured solution,
+// the patch test of the column, the fixed beam against beam theory and statics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cases/analytic.h"
+#include "fem_reference/fem.h"
+
+using namespace bbm;
+using namespace bbm::fem;
+
+// Smooth manufactured solution: ||u - u_h||_L2 = O(h^(p+1)), |u - u_h|_H1 = O(h^p). Observed
+// orders from the last two levels, each within 0.1 of theory (issue 4).
+TEST(FemAccuracy, ManufacturedSolutionRates) {
+  const int levels[4] = {0, 6, 5, 4};
+  for (int p = 1; p <= 3; ++p) {
+    const ManufacturedErrors e = manufactured_study(p, levels[p]);
+    const size_t n = e.h.size();
+    const double l2 = std::log(e.l2[n - 2] / e.l2[n - 1]) / std::log(2.0);
+    const double h1 = std::log(e.h1[n - 2] / e.h1[n - 1]) / std::log(2.0);
+    EXPECT_NEAR(l2, p + 1, 0.1) << "p = " << p;
+    EXPECT_NEAR(h1, p, 0.1) << "p = " << p;
+  }
+}
+
+namespace {
+
+Scene column_with_rollers() {
+  Scene s;
+  s.file = "column";
+  s.geometry = {1.0, 2.0, 1.0};
+  s.material.young = 30e9;
+  s.material.poisson = 0.25;
+  s.supports[static_cast<int>(Edge::bottom)] = SupportKind::roller_x;  // u_y = 0
+  s.supports[static_cast<int>(Edge::left)] = SupportKind::roller_y;    // u_x = 0
+  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -15e6}, true};
+  s.analytic = AnalyticKind::axial;
+  return s;
+}
+
+Scene fixed_beam() {
+  return load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+}
+
+}  // namespace
+
+// Patch test: rollers let the column shorten and widen freely, so the exact solution is
+// uniform stress sigma_yy = -F / A, u_y = -F y / (E A), u_x = nu F x / (E A) (plane stress),
+// which Q1 and up represent exactly: 1e-10 relative.
+TEST(FemAccuracy, ColumnPatchTest) {
+  const Scene s = column_with_rollers();
+  for (int degree : {1, 2}) {
+    SolveOptions o;
+    o.degree = degree;
+    const LevelSolution ls = solve_level(s, 1, o);
+    const double F = 15e6, A = 1.0, E = 30e9, nu = 0.25;
+    for (auto [x, y] : {std::pair{0.2, 0.3}, {1.0, 2.0}, {0.5, 1.7}}) {
+      const auto u = ls.sampler.displacement(x, y);
+      const auto st = ls.sampler.stress(x, y);
+      EXPECT_NEAR(u[1], -F * y / (E * A), 1e-10 * F * 2 / (E * A));
+      EXPECT_NEAR(u[0], nu * F * x / (E * A), 1e-10 * F * 2 / (E * A));
+      EXPECT_NEAR(st[1], -F / A, 1e-10 * F / A);
+      EXPECT_NEAR(st[0], 0.0, 1e-10 * F / A);
+      EXPECT_NEAR(st[2], 0.0, 1e-10 * F / A);
+    }
+    EXPECT_NEAR(ls.sampler.mean_uy_along(2.0), -axial_reference_displacement(s),
+                1e-10 * axial_reference_displacement(s));
+  }
+}
+
+// The fixed beam: the midspan deflection converges (the study reaches 1e-4 relative) and lies
+// between Euler-Bernoulli q L^4 / (384 E I) and Timoshenko (+ q L^2 / (8 kappa G A)). A plane
+// model clamped over the whole end face also holds the end sections' warping and the shear
+// strain at the wall, which Timoshenko's beam leaves free, so it is slightly stiffer: within 2 %
+// of Timoshenko, below it. Statics of the symmetric half beam: the section shear at L/4 is
+// q L / 4, and the end and midspan moments add up to q L^2 / 8 (each alone is indeterminate;
+// beam theory's q L^2 / 12 and q L^2 / 24 are not a plane-model property). Richardson values,
+// 1e-4 and 1e-3 relative (the end moment integrates the singular corner stresses, which
+// converge more slowly).
+TEST(FemAccuracy, FixedBeamAgainstBeamTheoryAndStatics) {
+  const Scene s = fixed_beam();
+  SolveOptions o;
+  const Study st = converge(
+      s, o, [&](const Sampler& smp) { return standard_metrics(s, smp); }, {"uy_mid_mm"}, 0);
+  ASSERT_TRUE(st.reached_tolerance);
+  const ConvergedMetric& w = st.metrics.at("uy_mid_mm");
+  EXPECT_FALSE(w.singular);
+  EXPECT_LE(w.error_estimate, 1e-4 * std::abs(w.value));
+  const auto an = analytic_metrics(s);
+  const double eb = std::abs(an.at("uy_mid_eb_mm")), timo = std::abs(an.at("uy_mid_mm"));
+  const double fem = std::abs(w.extrapolated);
+  EXPECT_GT(fem, eb);
+  EXPECT_LT(fem, timo);
+  EXPECT_LT((timo - fem) / timo, 0.02);
+  const double q = 250e3, L = 6.0;
+  EXPECT_NEAR(st.metrics.at("v_quarter_kn").extrapolated, q * L / 4 * 1e-3, 1e-4 * q * L / 4e3);
+  const double m_sum =
+      st.metrics.at("m_mid_knm").extrapolated + st.metrics.at("m_end_knm").extrapolated;
+  EXPECT_NEAR(m_sum, q * L * L / 8 * 1e-3, 1e-3 * q * L * L / 8e3);
+}
+
+// The global sigma_x maximum sits at a clamped corner, where plane elasticity is singular: the
+// study must flag it, and not the deflection.
+TEST(FemAccuracy, CornerStressIsFlaggedSingular) {
+  const Scene s = fixed_beam();
+  SolveOptions o;
+  Scene capped = s;
+  capped.fem.refinements = 4;
+  const Study st = converge(
+      capped, o, [&](const Sampler& smp) { return standard_metrics(capped, smp); },
+      {"uy_max_mm"}, 0);
+  EXPECT_TRUE(st.metrics.at("sx_max_mpa").singular);
+  EXPECT_TRUE(st.metrics.at("txy_abs_mpa").singular);
+  EXPECT_FALSE(st.metrics.at("uy_max_mm").singular);
+  EXPECT_FALSE(st.metrics.at("sx_mid_bottom_mpa").singular);
+}
