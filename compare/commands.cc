@@ -70,8 +70,9 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   // The FEM reference once (it does not depend on lambda).
   nlohmann::json fem_json;
   if (o.fem) {
+    // Every rank takes part in the FEM output (under MPI each writes its own piece).
     const std::string vtu =
-        o.out_dir.empty() || !root ? "" : (fs::path(o.out_dir) / ("fem_" + s.name + ".vtu")).string();
+        o.out_dir.empty() ? "" : (fs::path(o.out_dir) / ("fem_" + s.name + ".vtu")).string();
     const fem::Study st = run_fem_study(s, vtu);
     fem_json = fem_study_json(s, st);
     if (!quiet) {

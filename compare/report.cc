@@ -125,6 +125,14 @@ nlohmann::json fem_study_json(const Scene& s, const fem::Study& st) {
                   {"singular", m.singular},
                   {"exact", m.exact},
                   {"gated_stop", st.gated.count(k) > 0}};
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& r : m.rows)
+      rows.push_back({{"level", r.level},
+                      {"dofs", r.dofs},
+                      {"value", finite_or_null(r.value)},
+                      {"change", finite_or_null(r.change)},
+                      {"order", finite_or_null(r.order)}});
+    metrics[k]["table"] = rows;
   }
   nlohmann::json levels = nlohmann::json::array();
   for (const auto& l : st.levels)

@@ -127,8 +127,8 @@ LevelSolution solve_level(const Scene& s, int level, const SolveOptions& o);
 // Convergence of one metric over a sequence of solves whose mesh size falls by `ratio` per
 // level: observed order p = ln(|d_{k-1}| / |d_k|) / ln(ratio), Richardson value
 // v_k + d_k / (ratio^p - 1) and error estimate |that - v_k|. A metric whose changes do not
-// shrink (p <= 0.1) or keep one sign while growing in size is `singular` (not converging, as the
-// global stress maximum at a clamped corner) and its error estimate is infinite.
+// shrink (p <= 0.3) on the last two levels (four levels or more) is `singular` (not converging,
+// as the global stress maximum at a clamped corner); its error estimate is infinite.
 struct ConvergenceRow {
   int level = 0;
   long dofs = 0;

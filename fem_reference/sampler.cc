@@ -351,8 +351,10 @@ ConvergedMetric analyse_convergence(const std::vector<int>& levels, const std::v
   }
   if (n < 3) return m;
   const double p = m.order;
-  if (!(p > 0.3)) {  // changes not shrinking: no limit in sight
-    m.singular = true;
+  if (!(p > 0.3)) {
+    // Changes not shrinking. Twice in a row (four levels or more) is taken as no limit in sight;
+    // once may be a coarse mesh, and the error estimate stays infinite.
+    m.singular = n >= 4 && !(m.rows[n - 2].order > 0.3);
     return m;
   }
   const double pc = std::min(p, 8.0);

@@ -25,3 +25,5 @@ bbm_add_test(test_slow slow test_mpi.cc)
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).
 add_executable(bench_dem bench_dem.cc)
 target_link_libraries(bench_dem PRIVATE bbm_dem benchmark::benchmark)
+add_executable(bench_fem bench_fem.cc)
+target_link_libraries(bench_fem PRIVATE bbm_fem benchmark::benchmark)

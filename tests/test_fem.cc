@@ -119,6 +119,8 @@ TEST(Fem, ConvergenceAnalysis) {
   EXPECT_FALSE(c.singular);
   const auto g = analyse_convergence(lv, dofs, grow, 2.0);
   EXPECT_TRUE(g.singular);
+  // Three levels are not enough to call it singular.
+  EXPECT_FALSE(analyse_convergence({0, 1, 2}, {1, 4, 16}, {1.0, 2.0, 3.5}, 2.0).singular);
   EXPECT_TRUE(std::isinf(g.error_estimate));
   const auto f = analyse_convergence(lv, dofs, flat, 2.0);
   EXPECT_TRUE(f.exact);
