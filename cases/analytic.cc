@@ -8,6 +8,23 @@ namespace {
 constexpr double kKappa = 5.0 / 6.0;  // shear correction of a rectangular section
 }
 
+bool analytic_section(const Scene& s, double x, double& v_kn, double& m_knm) {
+  const double L = s.geometry.width;
+  if (s.analytic == AnalyticKind::fixed_beam_uniform) {
+    const double q = std::abs(s.load(Edge::top).line_load.y);
+    v_kn = std::abs(q * (0.5 * L - x)) * 1e-3;
+    m_knm = std::abs(q * (6 * L * x - 6 * x * x - L * L) / 12.0) * 1e-3;
+    return true;
+  }
+  if (s.analytic == AnalyticKind::cantilever_end_load) {
+    const double P = std::abs(s.load(Edge::right).line_load.y * s.geometry.height);
+    v_kn = P * 1e-3;
+    m_knm = P * (L - x) * 1e-3;
+    return true;
+  }
+  return false;
+}
+
 double axial_reference_displacement(const Scene& s) {
   if (s.analytic != AnalyticKind::axial)
     throw InputError(s.file, "analytic", "this needs an axial column (analytic = \"axial\")");

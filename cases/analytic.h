@@ -20,6 +20,12 @@ namespace bbm {
 //     uy_tip_mm = -(P L^3 / (3 E I) + P L / (kappa G A))
 std::map<std::string, double> analytic_metrics(const Scene& s);
 
+// Beam-theory section resultants at x (|V| [kN], |M| [kN m]) for the scenes with a closed form
+// of them: fixed_beam_uniform (V = q (L/2 - x), M = q (6 L x - 6 x^2 - L^2) / 12, the
+// Euler-Bernoulli end moment q L^2 / 12) and cantilever_end_load (V = P, M = P (L - x)).
+// False when the scene has none.
+bool analytic_section(const Scene& s, double x, double& v_kn, double& m_knm);
+
 // The axial column's d_a = F l / (E A) [m] (eq. 11), F from the loads, l = height,
 // A = width * thickness. Throws InputError if the scene is not `analytic = "axial"`.
 double axial_reference_displacement(const Scene& s);

@@ -531,6 +531,41 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.paper = ref;
   }
 
+  if (root.has("gates")) {  // [[gates]]
+    const toml::node* g = root.get("gates");
+    const toml::array* arr = g->as_array();
+    if (!arr || !arr->is_array_of_tables())
+      ctx.fail("gates", "expected an array of tables ([[gates]] entries)", g);
+    for (size_t k = 0; k < arr->size(); ++k) {
+      TableReader r(*arr->get(k)->as_table(), "gates[" + std::to_string(k) + "]", ctx);
+      Gate gate;
+      gate.metric = r.string("metric", std::nullopt);
+      gate.on = r.choice<std::string>("on", std::string("ratio"),
+                                      {{"ratio", "ratio"},
+                                       {"analytic_ratio", "analytic_ratio"},
+                                       {"fem_analytic_ratio", "fem_analytic_ratio"},
+                                       {"value", "value"}});
+      gate.min = r.number("min", std::nullopt);
+      gate.max = r.number("max", std::nullopt);
+      if (gate.min > gate.max) r.fail("max", "must not be below min");
+      gate.why = r.string("why", std::string());
+      r.finish();
+      if ((gate.on == "analytic_ratio" || gate.on == "fem_analytic_ratio") &&
+          s.analytic == AnalyticKind::none)
+        r.fail("on", "the scene has no closed form (set analytic)");
+      s.gates.push_back(gate);
+    }
+  }
+
+  if (const toml::table* c = root.optional_table("compare")) {  // [compare]
+    TableReader r(*c, "compare", ctx);
+    s.compare.corner_exclusion = r.number(
+        "corner_exclusion", 0.1, [](double v) { return v >= 0.0 && v < 0.5; }, "in [0, 0.5)");
+    s.compare.run_fem = r.boolean("run_fem", true);
+    if (r.has("metrics")) s.compare.metrics = r.strings("metrics");
+    r.finish();
+  }
+
   root.finish();
   return s;
 }

@@ -97,6 +97,27 @@ struct PaperReference {
   std::map<std::string, double> fem, dem;  // Table 3 style: metric name -> value
 };
 
+// An accuracy gate: `on` says what is bounded.
+//   ratio              DEM / FEM of `metric` (FEM taken the same way as the DEM, see compare/)
+//   analytic_ratio     DEM / closed form
+//   fem_analytic_ratio FEM / closed form
+//   value              a comparison metric itself (for example field_l2_rel)
+struct Gate {
+  std::string metric;
+  std::string on = "ratio";
+  double min = 0.0, max = 0.0;
+  std::string why;
+};
+
+struct CompareSettings {
+  double corner_exclusion = 0.1;  // particles this close to a singular corner (fraction of the
+                                  // shorter side) are left out of the field errors
+  bool run_fem = true;
+  // The paired metrics compared and reported; empty: the default of the scene's kind
+  // (compare::default_metrics).
+  std::vector<std::string> metrics;
+};
+
 // Closed-form reference a scene may name.
 enum class AnalyticKind { none, axial, fixed_beam_uniform, cantilever_end_load };
 
@@ -113,6 +134,8 @@ struct Scene {
   FemSettings fem;
   AnalyticKind analytic = AnalyticKind::none;
   std::optional<PaperReference> paper;
+  std::vector<Gate> gates;
+  CompareSettings compare;
 
   SupportKind support(Edge e) const { return supports[static_cast<int>(e)]; }
   const EdgeLoad& load(Edge e) const { return loads[static_cast<int>(e)]; }

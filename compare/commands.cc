@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "cases/analytic.h"
+#include "compare/compare.h"
 #include "compare/report.h"
 #include "dem/calibrate.h"
 #include "dem/model.h"
@@ -61,54 +62,93 @@ std::string sci(double v, int prec) {
 
 }  // namespace
 
+namespace {
+
+std::string gate_failure(const CaseComparison& c, const GateResult& g) {
+  std::ostringstream m;
+  m << c.scene.name << ": gate " << g.gate.metric << " (" << g.gate.on << ") = " << g.value
+    << " outside [" << g.gate.min << ", " << g.gate.max << "]";
+  return m.str();
+}
+
+void print_case(const CaseComparison& c, std::ostream& out) {
+  const auto& r = c.dem.result;
+  out << c.scene.name << ": DEM " << packing_name(c.scene.dem.packing) << " spacing "
+      << c.scene.dem.spacing << " m, lambda " << c.lambda << ", " << r.particles
+      << " particles, " << fixed(r.wall_s * 1e3, 1) << " ms";
+  if (c.has_fem)
+    out << " | FEM Q" << c.scene.fem.degree << ", " << c.fem.finest.dofs << " DOFs ("
+        << c.fem.levels.size() << " levels, " << c.fem.finest.solver
+        << (c.fem.finest.ranks > 1 ? ", " + std::to_string(c.fem.finest.ranks) + " ranks" : "")
+        << "), " << fixed(c.fem.wall_s * 1e3, 1) << " ms"
+        << (c.fem.reached_tolerance ? "" : " (fem.tolerance not reached)");
+  out << "\n";
+  if (c.dem.explicit_details) {
+    const auto& e = *c.dem.explicit_details;
+    out << "  explicit " << dem::integrator_name(e.scheme) << ": " << e.stats.steps
+        << " steps (the spectrum allows " << std::lround(dem::optimal_steps(
+               e.spectrum.omega_min, e.spectrum.omega_max, c.scene.dem.residual_tol))
+        << "), dt = " << sci(e.dt, 3) << " s = " << c.scene.dem.dt_factor
+        << " dt_crit, residual " << sci(e.stats.residual, 2) << ", "
+        << fixed(e.stats.wall_s * 1e3, 1) << " ms + " << fixed(e.spectrum.wall_s * 1e3, 1)
+        << " ms spectrum\n";
+  }
+  out << table3_text(c);
+  for (const auto& g : c.gates)
+    out << "  gate " << g.gate.metric << " (" << g.gate.on << ") "
+        << (g.skipped ? "skipped: " + g.note
+                      : fixed(g.value, 4) + " in [" + fixed(g.gate.min, 3) + ", " +
+                            fixed(g.gate.max, 3) + "] " + (g.pass ? "pass" : "FAIL"))
+        << "\n";
+}
+
+}  // namespace
+
 int cmd_run(const RunOptions& o, std::ostream& out) {
   const Scene s = load_scene(o.scene, o.sets);
   const bool root = fem::MpiSession::rank() == 0;  // under mpirun only rank 0 talks and writes
   const bool quiet = o.quiet || !root;
   if (!o.out_dir.empty()) ensure_dir(o.out_dir);
+  nlohmann::json all = nlohmann::json::array();
+  std::string csv = csv_header();
+  std::vector<std::string> failures;
 
-  // The FEM reference once (it does not depend on lambda).
-  nlohmann::json fem_json;
-  if (o.fem) {
-    // Every rank takes part in the FEM output (under MPI each writes its own piece).
+  if (!o.dem) {  // the FEM reference alone
     const std::string vtu =
         o.out_dir.empty() ? "" : (fs::path(o.out_dir) / ("fem_" + s.name + ".vtu")).string();
     const fem::Study st = run_fem_study(s, vtu);
-    fem_json = fem_study_json(s, st);
+    all.push_back({{"case", s.name}, {"scene", s.file}, {"fem", fem_study_json(s, st)}});
     if (!quiet) {
-      out << s.name << "  FEM Q" << s.fem.degree << " plane " << (s.fem.plane_strain ? "strain" : "stress")
-          << ": " << st.levels.size() << " level(s), finest " << st.finest.dofs << " DOFs ("
-          << st.finest.solver << (st.finest.ranks > 1 ? ", " + std::to_string(st.finest.ranks) + " ranks" : "")
-          << "), " << fixed(st.wall_s * 1e3, 1) << " ms"
-          << (st.reached_tolerance ? "" : " (tolerance not reached by fem.refinements)") << "\n";
-      for (const char* k : {"uy_max_mm", "uy_mid_mm", "uy_top_mean_mm", "sx_max_mpa", "sx_min_mpa",
-                            "txy_abs_mpa"}) {
-        const fem::ConvergedMetric& m = st.metrics.at(k);
-        out << "  " << std::left << std::setw(16) << k << std::right << std::setw(12)
-            << fixed(m.value, 4);
-        if (m.singular)
-          out << "  singular (does not converge)";
-        else if (m.exact)
-          out << "  exact";
-        else if (std::isfinite(m.error_estimate))
-          out << "  +- " << sci(m.error_estimate, 1);
-        out << "\n";
-      }
+      out << s.name << ": FEM Q" << s.fem.degree << ", " << st.levels.size() << " level(s), "
+          << st.finest.dofs << " DOFs (" << st.finest.solver << "), "
+          << fixed(st.wall_s * 1e3, 1) << " ms"
+          << (st.reached_tolerance ? "" : " (fem.tolerance not reached)") << "\n";
+      for (const auto& [k, m] : st.metrics)
+        out << "  " << std::left << std::setw(18) << k << std::right << std::setw(12)
+            << fixed(m.value, 4) << "  "
+            << (m.singular ? "singular (does not converge)"
+                           : m.exact ? "exact"
+                                     : std::isfinite(m.error_estimate)
+                                           ? "+- " + sci(m.error_estimate, 1)
+                                           : "no estimate")
+            << "\n";
     }
   }
-  nlohmann::json all = nlohmann::json::array();
   for (double lam : (o.dem ? s.dem.lambdas : std::vector<double>{})) {
-    dem::DemRunOptions ro;
-    ro.threads = o.threads;
-    ro.frame_every = o.frame_every;
-    if (!o.out_dir.empty() && root) {
-      ro.vtk_dir = o.out_dir;
-      ro.vtk_prefix = "dem_" + s.name + (s.dem.lambdas.size() > 1 ? "_lambda" + fixed(lam, 3) : "");
+    CompareOptions co;
+    co.run_fem = o.fem;
+    co.dem.threads = o.threads;
+    co.dem.frame_every = o.frame_every;
+    if (!o.out_dir.empty()) {
+      co.out_dir = o.out_dir;
+      co.dem.vtk_prefix =
+          "dem_" + s.name + (s.dem.lambdas.size() > 1 ? "_lambda" + fixed(lam, 3) : "");
+      if (!root) co.dem.vtk_prefix.clear();
     }
     const auto t0 = std::chrono::steady_clock::now();
     auto last = t0;
     if (!quiet)
-      ro.progress = [&](long step, double res) {
+      co.dem.progress = [&](long step, double res) {
         const auto now = std::chrono::steady_clock::now();
         if (std::chrono::duration<double>(now - last).count() < 1.0) return;
         last = now;
@@ -116,36 +156,24 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
         std::cerr << "  explicit: step " << step << ", residual " << sci(res, 2) << ", "
                   << static_cast<long>(step / el) << " steps/s\n";
       };
-    const dem::DemRun run = dem::run_dem(s, lam, ro);
-    const dem::Result& r = run.result;
-    check_finite(s, r.metrics);
-    all.push_back(dem_result_json(s, lam, run));
-    if (o.fem) all.back()["fem"] = fem_json;
-    if (!quiet && run.explicit_details) {
-      const auto& e = *run.explicit_details;
-      out << "  explicit " << dem::integrator_name(e.scheme) << ": " << e.stats.steps
-          << " steps (spectrum allows " << std::lround(dem::optimal_steps(
-                 e.spectrum.omega_min, e.spectrum.omega_max, s.dem.residual_tol))
-          << "), dt = " << e.dt << " s = " << s.dem.dt_factor << " dt_crit, residual "
-          << e.stats.residual << ", " << fixed(e.stats.wall_s * 1e3, 1) << " ms integrating + "
-          << fixed(e.spectrum.wall_s * 1e3, 1) << " ms spectrum\n";
-    }
-    if (!quiet) {
-      out << s.name << "  DEM " << packing_name(s.dem.packing) << " spacing " << s.dem.spacing
-          << " m, lambda " << lam << ": " << r.particles << " particles, " << r.bond_count
-          << " bonds, " << fixed(r.wall_s * 1e3, 1) << " ms\n";
-      for (const char* k : {"uy_max_mm", "uy_mid_mm", "uy_top_mean_mm", "sx_max_mpa",
-                            "sx_min_mpa", "txy_abs_mpa"})
-        out << "  " << std::left << std::setw(16) << k << std::right << std::setw(12)
-            << fixed(r.metrics.at(k), 4) << "\n";
-    }
+    if (!root) co.out_dir = o.out_dir;  // FEM pieces are written by every rank
+    const CaseComparison c = compare_case(s, lam, co);
+    check_finite(s, c.dem_metrics);
+    all.push_back(case_json(c));
+    csv += csv_rows(c);
+    if (!quiet) print_case(c, out);
+    for (const auto& g : c.gates)
+      if (!g.skipped && !g.pass) failures.push_back(gate_failure(c, g));
   }
-  if (!o.dem) all.push_back({{"case", s.name}, {"scene", s.file}, {"fem", fem_json}});
-  if (!root) return 0;
+  if (!root) return failures.empty() ? 0 : 1;
   const std::string dump = all.dump(2) + "\n";
-  if (!o.out_dir.empty()) write_file_atomic((fs::path(o.out_dir) / "results.json").string(), dump);
+  if (!o.out_dir.empty()) {
+    write_file_atomic((fs::path(o.out_dir) / "results.json").string(), dump);
+    write_file_atomic((fs::path(o.out_dir) / "results.csv").string(), csv);
+  }
   if (!o.json.empty()) write_file_atomic(o.json, dump);
-  return 0;
+  for (const auto& f : failures) std::cerr << "bbm: FAIL " << f << "\n";
+  return failures.empty() ? 0 : 1;
 }
 
 int cmd_calibrate(const CalibrateOptions& o, std::ostream& out) {
@@ -176,6 +204,7 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
     if (e.is_regular_file() && e.path().extension() == ".toml") files.push_back(e.path());
   std::sort(files.begin(), files.end());
   if (files.empty()) throw InputError("--cases", o.cases_dir, "holds no *.toml scene");
+  const bool root = fem::MpiSession::rank() == 0;
   ensure_dir(o.out_dir);
 
   // Load everything first: a bad scene stops the run before any result is written.
@@ -183,12 +212,11 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
   for (const auto& f : files) scenes.push_back(load_scene(f));
 
   nlohmann::json results = nlohmann::json::array(), calibrations = nlohmann::json::array();
-  std::ostringstream md;
-  md << "# Verification report\n\n";
-  bool all_pass = true;
+  std::string csv = csv_header();
+  std::ostringstream md, cal_md, cases_md;
   std::vector<std::string> failures;
+  std::vector<CaseComparison> done;
 
-  md << "## Calibration of lambda on the axial column (paper section 3, Tables 1 and 2)\n\n";
   for (const Scene& s : scenes) {
     if (!(s.analytic == AnalyticKind::axial && s.paper && s.paper->lambdas.size() >= 2))
       continue;
@@ -197,54 +225,64 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
     calibrations.push_back(calibration_json(s, c));
     out << s.name << " (" << packing_name(s.dem.packing) << ", " << c.particles
         << " particles): Table 1 within " << fixed(100 * chk.worst_rel, 2) << "% (tolerance "
-        << fixed(100 * s.paper->tolerance, 1) << "%) " << (chk.pass ? "PASS" : "FAIL") << "\n";
+        << fixed(100 * s.paper->tolerance, 1) << "%) " << (chk.pass ? "pass" : "FAIL") << "\n";
     if (!o.quiet) out << calibration_table_text(s, c);
-    md << "### " << s.name << " (" << packing_name(s.dem.packing) << ", spacing "
-       << s.dem.spacing << " m, " << c.particles << " particles, " << c.bonds << " bonds)\n\n"
-       << calibration_table_md(s, c) << "\nTable 1 tolerance " << 100 * s.paper->tolerance
-       << " %, worst difference " << fixed(100 * chk.worst_rel, 3) << " %: **"
-       << (chk.pass ? "pass" : "FAIL") << "**\n\n";
-    if (chk.checked && !chk.pass) {
-      all_pass = false;
+    cal_md << "### " << s.name << " (" << packing_name(s.dem.packing) << ", spacing "
+           << s.dem.spacing << " m, " << c.particles << " particles, " << c.bonds << " bonds)\n\n"
+           << calibration_table_md(s, c) << "\nTable 1 tolerance " << 100 * s.paper->tolerance
+           << " %, worst difference " << fixed(100 * chk.worst_rel, 3) << " %: **"
+           << (chk.pass ? "pass" : "FAIL") << "**\n\n";
+    if (chk.checked && !chk.pass)
       failures.push_back(s.name + ": Table 1 difference " + fixed(100 * chk.worst_rel, 3) +
                          "% exceeds " + fixed(100 * s.paper->tolerance, 2) + "%");
-    }
   }
 
-  md << "## DEM runs\n\n| case | particles | bonds | lambda | uy_max_mm | sx_max_mpa | "
-        "sx_min_mpa | txy_abs_mpa | wall [ms] |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const Scene& s : scenes) {
-    const double lam = s.dem.lambda();
-    const dem::DemRun run = dem::run_dem(s, lam);
-    const dem::Result& r = run.result;
-    check_finite(s, r.metrics);
-    results.push_back(dem_result_json(s, lam, run));
-    md << "| " << s.name << " | " << r.particles << " | " << r.bond_count << " | " << lam
-       << " | " << fixed(r.metrics.at("uy_max_mm"), 4) << " | "
-       << fixed(r.metrics.at("sx_max_mpa"), 3) << " | " << fixed(r.metrics.at("sx_min_mpa"), 3)
-       << " | " << fixed(r.metrics.at("txy_abs_mpa"), 3) << " | " << fixed(r.wall_s * 1e3, 1)
-       << " |\n";
-    if (!o.quiet && s.paper && !s.paper->dem.empty()) {
-      out << s.name << " DEM (" << r.particles << " particles) against the paper's DEM:\n";
-      for (const auto& [k, v] : s.paper->dem)
-        if (r.metrics.count(k))
-          out << "  " << std::left << std::setw(14) << k << std::right << std::setw(10)
-              << fixed(r.metrics.at(k), 4) << "  paper " << std::setw(8) << fixed(v, 3)
-              << "  (" << fixed(100 * r.metrics.at(k) / v, 1) << "%)\n";
-    }
+    CompareOptions co;
+    co.out_dir = o.out_dir;
+    CaseComparison c = compare_case(s, s.dem.lambda(), co);
+    check_finite(s, c.dem_metrics);
+    results.push_back(case_json(c));
+    csv += csv_rows(c);
+    if (!o.quiet) print_case(c, out);
+    for (const auto& g : c.gates)
+      if (!g.skipped && !g.pass) failures.push_back(gate_failure(c, g));
+    cases_md << "### " << s.name << ": " << s.description << "\n\n"
+             << packing_name(s.dem.packing) << ", spacing " << s.dem.spacing << " m, lambda "
+             << c.lambda << ", " << c.dem.result.particles << " particles, "
+             << c.dem.result.bond_count << " bonds, DEM " << fixed(c.dem.result.wall_s * 1e3, 1)
+             << " ms; FEM Q" << s.fem.degree << " " << c.fem.finest.dofs << " DOFs, "
+             << c.fem.levels.size() << " levels, " << fixed(c.fem.wall_s * 1e3, 1) << " ms.\n\n"
+             << table3_md(c) << "\n";
+    done.push_back(std::move(c));
   }
 
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  md << "\nTotal wall time " << fixed(wall, 2) << " s.\n";
-  write_file_atomic((fs::path(o.out_dir) / "calibration.json").string(),
-                    calibrations.dump(2) + "\n");
-  write_file_atomic((fs::path(o.out_dir) / "results.json").string(), results.dump(2) + "\n");
-  write_file_atomic((fs::path(o.out_dir) / "report.md").string(), md.str());
+  std::vector<const CaseComparison*> ptrs;
+  for (const auto& c : done) ptrs.push_back(&c);
+  md << "# Verification report\n\n"
+     << "DEM-BBM (Varga and Cermak 2023) against a converged plane-elasticity FEM reference. "
+        "Every FEM value is the finest level of a convergence study with its Richardson error "
+        "estimate; a DEM particle stress (eq. 10) is compared with the FEM stress averaged over "
+        "the same disc; FEM field extremes at clamped corners do not converge and are flagged "
+        "singular, never gated.\n\n"
+     << "## Table 3 and well-posed comparisons\n\n" << cases_md.str()
+     << "## Gates\n\n" << gates_md(ptrs) << "\n"
+     << "## Calibration of lambda on the axial column (section 3, Tables 1 and 2)\n\n"
+     << cal_md.str() << "\nTotal wall time " << fixed(wall, 2) << " s.\n";
+  if (root) {
+    write_file_atomic((fs::path(o.out_dir) / "calibration.json").string(),
+                      calibrations.dump(2) + "\n");
+    write_file_atomic((fs::path(o.out_dir) / "results.json").string(), results.dump(2) + "\n");
+    write_file_atomic((fs::path(o.out_dir) / "results.csv").string(), csv);
+    write_file_atomic((fs::path(o.out_dir) / "report.md").string(), md.str());
+  }
   for (const auto& f : failures) out << "FAIL " << f << "\n";
-  out << "verify: " << scenes.size() << " scene(s), " << (all_pass ? "all checks pass" : "FAILED")
+  out << "verify: " << scenes.size() << " scene(s), "
+      << (failures.empty() ? "all checks pass" : std::to_string(failures.size()) + " FAILED")
       << " in " << fixed(wall, 2) << " s; report in " << o.out_dir << "/report.md\n";
-  return all_pass ? 0 : 1;
+  return failures.empty() ? 0 : 1;
 }
 
 }  // namespace bbm::compare

@@ -154,7 +154,7 @@ std::array<double, 3> Sampler::stress(double x, double y) const {
 }
 
 std::array<double, 3> Sampler::disc_average(double cx, double cy, double r, double* area) const {
-  static const GaussTable gt(12);
+  static const GaussTable gt(10);
   const int n = f_.degree + 1;
   std::array<double, 3> sum{0, 0, 0};
   double A = 0;
@@ -164,18 +164,19 @@ std::array<double, 3> Sampler::disc_average(double cx, double cy, double r, doub
     if (!(xb > xa)) continue;
     // Pieces in theta, x = cx + r sin(theta): the chord half-length r cos(theta) is smooth in
     // theta, and a new piece starts where the circle crosses y = y0 or y = y1.
-    std::vector<double> th{std::asin(std::clamp((xa - cx) / r, -1.0, 1.0)),
-                           std::asin(std::clamp((xb - cx) / r, -1.0, 1.0))};
+    double th[6] = {std::asin(std::clamp((xa - cx) / r, -1.0, 1.0)),
+                    std::asin(std::clamp((xb - cx) / r, -1.0, 1.0))};
+    int nth = 2;
     for (double yb : {b[2], b[3]}) {
       const double d = yb - cy;
       if (std::abs(d) >= r) continue;
       const double t = std::acos(std::abs(d) / r);  // |x - cx| = r sin(t) where the chord ends
       for (double cand : {t, -t})
-        if (cand > th[0] && cand < th[1]) th.push_back(cand);
+        if (cand > th[0] && cand < th[1]) th[nth++] = cand;
     }
-    std::sort(th.begin(), th.end());
+    std::sort(th, th + nth);
     double lx[kMaxNodes], ly[kMaxNodes];
-    for (size_t q = 0; q + 1 < th.size(); ++q) {
+    for (int q = 0; q + 1 < nth; ++q) {
       const double t0 = th[q], t1 = th[q + 1];
       if (!(t1 > t0)) continue;
       for (size_t g = 0; g < gt.x.size(); ++g) {

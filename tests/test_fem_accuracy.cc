@@ -115,3 +115,17 @@ TEST(FemAccuracy, CornerStressIsFlaggedSingular) {
   EXPECT_FALSE(st.metrics.at("uy_max_mm").singular);
   EXPECT_FALSE(st.metrics.at("sx_mid_bottom_mpa").singular);
 }
+
+// Uniform stress in the FEM (the roller column): the average over any particle's disc, clipped
+// or not, is exactly sigma_yy = -F / A (1e-10 relative).
+TEST(FemAccuracy, DiscAveragesOfAUniformField) {
+  const Scene s = column_with_rollers();
+  const LevelSolution ls = solve_level(s, 2, SolveOptions{});
+  for (auto [x, y, r] : {std::tuple{0.5, 1.0, 0.05}, {0.0, 0.0, 0.05}, {1.0, 1.3, 0.02}}) {
+    double area = 0;
+    const auto a = ls.sampler.disc_average(x, y, r, &area);
+    EXPECT_NEAR(a[1], -15e6, 1e-10 * 15e6);
+    EXPECT_NEAR(a[0], 0.0, 1e-10 * 15e6);
+    EXPECT_GT(area, 0.0);
+  }
+}

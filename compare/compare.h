@@ -1,0 +1,82 @@
+// One scene, two solvers, the same questions.
+//
+// The DEM answers from its particles and bonds; the FEM answers the same question the same way:
+//  - a particle stress (eq. (10), an average over the particle) is compared with the FEM stress
+//    averaged over that particle's disc (clipped to the body), never with a nodal value;
+//  - a displacement at a particle is the FEM displacement at the particle's centre;
+//  - a section resultant is the sum of the bond forces crossing a vertical cut in the DEM and the
+//    integral of the FEM tractions over the same cut.
+// The paired FEM values are computed on every level of the FEM convergence study, so each one
+// carries its own error estimate. The FEM's global field extremes are reported too, under
+// field_*, with the singular flag they earn at clamped corners.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cases/scene.h"
+#include "dem/run.h"
+#include "fem_reference/fem.h"
+
+namespace bbm::compare {
+
+struct GateResult {
+  Gate gate;
+  double value = 0.0;
+  bool pass = false;
+  bool skipped = false;  // the metric was flagged singular or is missing
+  std::string note;
+};
+
+struct CaseComparison {
+  Scene scene;
+  double lambda = 0.0;
+  dem::DemRun dem;
+  std::map<std::string, double> dem_metrics;  // the DEM's answers, by metric name
+  bool has_fem = false;
+  fem::Study fem;                              // FEM answers (paired and field_*) with errors
+  std::map<std::string, double> analytic;
+  std::vector<std::string> asked;              // scene_metrics(scene)
+  std::map<std::string, double> ratios;        // DEM / FEM of the asked metrics
+  std::map<std::string, double> comparison;    // field_l2_rel, field_max_rel, particles_compared
+  std::vector<GateResult> gates;
+  std::vector<std::string> files;              // VTK files written
+  double wall_s = 0.0;
+  bool gates_pass() const;
+};
+
+struct CompareOptions {
+  std::string out_dir;  // VTK output (dem_*.vtp, fem_*.vtu, <case>.vtm); empty: none
+  dem::DemRunOptions dem;
+  bool run_fem = true;
+};
+
+// Every paired metric name (the Table 3 quantities first).
+const std::vector<std::string>& paired_metric_names();
+// The metrics a scene compares: compare.metrics, or by kind: a column asks for displacements
+// and sigma_yy; beams and other scenes the Table 3 quantities, the midspan fibres, the tip or
+// midspan deflection and the section resultants. Throws InputError for an unknown name.
+std::vector<std::string> scene_metrics(const Scene& s);
+
+CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions& o);
+
+// The DESIGN.md results.json object of one case.
+nlohmann::json case_json(const CaseComparison& c);
+
+// CSV rows: case,lambda,metric,dem,fem,fem_error,singular,ratio,analytic
+std::string csv_header();
+std::string csv_rows(const CaseComparison& c);
+
+// Table 3 of the paper in its layout, the paper's numbers beside ours (Markdown / terminal).
+std::string table3_md(const CaseComparison& c);
+std::string table3_text(const CaseComparison& c);
+std::string gates_md(const std::vector<const CaseComparison*>& cases);
+
+// A .vtm that opens the DEM .vtp and the FEM field in one ParaView session, same coordinates.
+void write_vtm(const std::string& path, const std::vector<std::pair<std::string, std::string>>&
+                                            blocks);
+
+}  // namespace bbm::compare

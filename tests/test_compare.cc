@@ -1,0 +1,120 @@
+// The comparison module: gates parsed and applied, report structure, statics of the DEM
+// sections, the ParaView bundle, the exit code of a failing gate.
+#include <gtest/gtest.h>
+
+#include <vtkMultiBlockDataSet.h>
+#include <vtkNew.h>
+#include <vtkXMLMultiBlockDataReader.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sys/wait.h>
+
+#include "compare/compare.h"
+
+using namespace bbm;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / (name + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+std::string cantilever_text() { return slurp(BBM_SOURCE_DIR "/cases/cantilever.toml"); }
+
+}  // namespace
+
+TEST(Compare, GatesParse) {
+  const Scene s = parse_scene(cantilever_text(), "c.toml");
+  ASSERT_EQ(s.gates.size(), 4u);
+  EXPECT_EQ(s.gates[0].metric, "uy_tip_mm");
+  EXPECT_EQ(s.gates[0].on, "ratio");
+  EXPECT_DOUBLE_EQ(s.gates[0].min, 0.84);
+  EXPECT_EQ(s.gates[1].on, "fem_analytic_ratio");
+  auto bad = [&](const std::string& gate) {
+    try {
+      parse_scene(cantilever_text() + "\n[[gates]]\n" + gate, "c.toml");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(bad("metric = \"uy_tip_mm\"\nmin = 2\nmax = 1\n").find("gates[4].max: must not be below min"),
+            std::string::npos);
+  EXPECT_NE(bad("metric = \"uy_tip_mm\"\non = \"vibes\"\nmin = 0\nmax = 1\n").find("gates[4].on"),
+            std::string::npos);
+  EXPECT_NE(bad("min = 0\nmax = 1\n").find("gates[4].metric: missing"), std::string::npos);
+  EXPECT_NE(bad("metric = \"x\"\nmin = 0\nmax = 1\nextra = 2\n").find("gates[4].extra: unknown key"),
+            std::string::npos);
+}
+
+// The DEM's section resultants are exact statics: at a tributary boundary b of the fixed beam,
+// V = q (L/2 - b) to round-off, whatever the bond stiffnesses; the FEM agrees to its
+// discretisation error.
+TEST(Compare, DemSectionsAreStatics) {
+  Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  s.fem.refinements = 3;
+  compare::CompareOptions o;
+  const compare::CaseComparison c = compare::compare_case(s, 0.715, o);
+  const double v = c.dem_metrics.at("v_quarter_kn");
+  EXPECT_NEAR(v, c.analytic.at("v_quarter_kn"), 1e-9 * v);
+  EXPECT_NEAR(c.ratios.at("v_quarter_kn"), 1.0, 5e-3);  // FEM stopped at level 3: ~0.3 %
+  // Gates are evaluated and recorded.
+  EXPECT_EQ(c.gates.size(), s.gates.size());
+  EXPECT_TRUE(c.comparison.count("field_l2_rel"));
+}
+
+// verify on a folder with one scene: report, CSV, JSON and the ParaView bundle.
+TEST(Compare, VerifyWritesReportCsvJsonAndVtm) {
+  const fs::path cases = fresh_dir("bbm_cases_"), out = fresh_dir("bbm_verify_");
+  std::ofstream(cases / "cantilever.toml") << cantilever_text();
+  const std::string cmd = std::string(BBM_CLI) + " verify --quiet --cases " + cases.string() +
+                          " --out " + out.string() + " > " + (out / "log").string() + " 2>&1";
+  ASSERT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 0) << slurp(out / "log");
+  const std::string md = slurp(out / "report.md");
+  for (const char* h : {"# Verification report", "## Table 3", "## Gates", "| quantity | unit |",
+                        "| u_y,max | mm |", "| case | metric | on | value | min | max | result"})
+    EXPECT_NE(md.find(h), std::string::npos) << h;
+  EXPECT_EQ(slurp(out / "results.csv").rfind(compare::csv_header(), 0), 0u);
+  std::ifstream in(out / "results.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_EQ(j.size(), 1u);
+  for (const char* k : {"case", "dem", "fem", "analytic", "ratios", "gates"})
+    EXPECT_TRUE(j[0].contains(k)) << k;
+  EXPECT_TRUE(j[0]["fem"]["metrics"]["uy_tip_mm"]["error_estimate"].is_number());
+  EXPECT_TRUE(j[0]["fem"]["metrics"]["field_sx_max_mpa"]["singular"].get<bool>());
+  for (const auto& g : j[0]["gates"]) EXPECT_TRUE(g["pass"].get<bool>()) << g.dump();
+  // The .vtm opens both solvers' files.
+  vtkNew<vtkXMLMultiBlockDataReader> r;
+  r->SetFileName((out / "cantilever.vtm").c_str());
+  r->Update();
+  auto* mb = vtkMultiBlockDataSet::SafeDownCast(r->GetOutputDataObject(0));
+  ASSERT_NE(mb, nullptr);
+  EXPECT_EQ(mb->GetNumberOfBlocks(), 2u);
+  EXPECT_NE(mb->GetBlock(0), nullptr);
+  EXPECT_NE(mb->GetBlock(1), nullptr);
+}
+
+// A gate that cannot pass: exit code 1 and a line naming case, metric, value and bounds.
+TEST(Compare, FailingGateExitsOne) {
+  const fs::path dir = fresh_dir("bbm_gate_");
+  std::ofstream(dir / "g.toml") << cantilever_text()
+                                << "\n[[gates]]\nmetric = \"uy_tip_mm\"\nmin = 5.0\nmax = 6.0\n";
+  const std::string cmd = std::string(BBM_CLI) + " run " + (dir / "g.toml").string() +
+                          " --quiet --set fem.refinements=2 2> " + (dir / "err").string();
+  EXPECT_EQ(WEXITSTATUS(std::system(cmd.c_str())), 1);
+  const std::string err = slurp(dir / "err");
+  EXPECT_TRUE(std::regex_search(err, std::regex("cantilever: gate uy_tip_mm \\(ratio\\) = 0\\.8\\d+ outside \\[5, 6\\]")))
+      << err;
+}
