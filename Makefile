@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test verify bench clean
+.PHONY: all deps configure build test verify bench pictures test-sanitize clean
 
 all: build
 
@@ -24,9 +24,28 @@ test: build
 
 verify: build
 	$(BUILD)/bin/bbm verify --cases cases --out $(BUILD)/verify
+	@/usr/bin/python3 compare/chart.py $(BUILD)/verify/results.json $(BUILD)/verify/accuracy_vs_cost.png \
+	  || echo "chart: skipped (python3-matplotlib missing?)"
+
+# Optional: ParaView pictures of every case (paraview, python3-paraview, xvfb: ~500 MB). On
+# Debian bookworm the paraview package conflicts with libvtk9-dev (apt removes it), so this
+# target puts libvtk9-dev back afterwards with `make deps`.
+pictures: verify
+	@.ci/install-deps .ci/debian-packages-paraview.txt
+	@status=0; for v in $(BUILD)/verify/*.vtm; do \
+	  xvfb-run -a pvbatch compare/paraview_case.py $$v $${v%.vtm}.png || status=1; done; \
+	  $(MAKE) deps; exit $$status
+
+test-sanitize: deps
+	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBBM_SANITIZE=ON $(CMAKE_FLAGS)
+	cmake --build $(BUILD)-sanitize -j $(JOBS)
+	ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+	  ctest --test-dir $(BUILD)-sanitize --output-on-failure -j $(JOBS) -LE slow
 
 bench: build
 	@for b in $(BUILD)/bin/bench_*; do echo "== $$b"; $$b; done
+	OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
+	  mpirun --oversubscribe -np 2 $(BUILD)/bin/bbm run cases/fixed_beam.toml --only fem
 
 clean:
 	rm -rf $(BUILD)

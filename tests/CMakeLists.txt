@@ -27,3 +27,8 @@ add_executable(bench_dem bench_dem.cc)
 target_link_libraries(bench_dem PRIVATE bbm_dem benchmark::benchmark)
 add_executable(bench_fem bench_fem.cc)
 target_link_libraries(bench_fem PRIVATE bbm_fem benchmark::benchmark)
+
+# The gated cases: `bbm verify` over cases/ (exit code 1 if a gate or a Table 1 tolerance fails).
+add_test(NAME verify_gates
+  COMMAND bbm verify --quiet --cases ${CMAKE_SOURCE_DIR}/cases --out ${CMAKE_BINARY_DIR}/verify-ctest)
+set_tests_properties(verify_gates PROPERTIES LABELS accuracy TIMEOUT 300)
