@@ -50,6 +50,13 @@ const char* dem_solver_name(DemSolver s) {
   return s == DemSolver::static_solve ? "static" : "explicit";
 }
 
+double FemSettings::dofs_at(const Geometry& g, int degree, int level) {
+  const double h = std::min(g.width, g.height);
+  const double nx = std::max(1.0, std::round(g.width / h)) * std::pow(2.0, level);
+  const double ny = std::max(1.0, std::round(g.height / h)) * std::pow(2.0, level);
+  return 2.0 * (degree * nx + 1) * (degree * ny + 1);
+}
+
 Vec2 Scene::total_load() const {
   Vec2 f;
   for (Edge e : kAllEdges) {
@@ -473,7 +480,17 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.dem.residual_tol = d.number(
         "residual_tol", 1e-6, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
     s.dem.max_steps = d.integer("max_steps", s.dem.max_steps, 1, 1000000000L);
+    s.dem.max_particles = d.integer("max_particles", s.dem.max_particles, 1, 100000000L);
     d.finish();
+    // Refuse a packing beyond the budget before anything is allocated: (W/s + 1)(H/s + 1)
+    // discs, about twice that with the centre discs.
+    const double est = (s.geometry.width / s.dem.spacing + 1) *
+                       (s.geometry.height / s.dem.spacing + 1) *
+                       (s.dem.packing == Packing::square_centered ? 2.0 : 1.0) *
+                       (s.dem.packing == Packing::hexagonal ? 2.0 / std::sqrt(3.0) : 1.0);
+    if (est > static_cast<double>(s.dem.max_particles))
+      d.fail("spacing", "would make about " + fmt(est) + " particles, more than dem.max_particles = " +
+                            std::to_string(s.dem.max_particles) + " (raise the budget or the spacing)");
   }
 
   if (const toml::table* f = root.optional_table("fem")) {  // [fem]
@@ -487,11 +504,19 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.fem.solver = r.choice<std::string>("solver", std::string("cholmod"),
                                          {{"cholmod", "cholmod"}, {"umfpack", "umfpack"}});
     if (r.has("converge_on")) s.fem.converge_on = r.strings("converge_on");
+    s.fem.max_dofs = r.integer("max_dofs", s.fem.max_dofs, 100, 1000000000L);
     s.fem.tolerance = r.number(
         "tolerance", 1e-4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
     s.fem.plane_strain =
         r.choice<bool>("plane", false, {{"stress", false}, {"strain", true}});
     r.finish();
+  }
+  {  // The FEM's first level must fit the budget (checked with the defaults too).
+    const double first = FemSettings::dofs_at(s.geometry, s.fem.degree, s.fem.first_level);
+    if (first > static_cast<double>(s.fem.max_dofs))
+      ctx.fail("fem.max_dofs", "the first FEM level would have about " + fmt(first) +
+                                   " DOFs, more than the budget " + std::to_string(s.fem.max_dofs) +
+                                   " (a very slender body or a high fem.first_level)");
   }
 
   s.analytic = root.choice<AnalyticKind>(

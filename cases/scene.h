@@ -73,6 +73,7 @@ struct DemSettings {
   double dt_factor = 0.9;        // explicit: dt = dt_factor * dt_crit
   double residual_tol = 1e-6;    // explicit: stop when |out-of-balance| / |load| below this
   long max_steps = 2000000;      // explicit: step cap
+  long max_particles = 2000000;  // budget: a packing larger than this is refused before it exists
   double lambda() const { return lambdas.front(); }
 };
 
@@ -85,6 +86,10 @@ struct FemSettings {
   bool adaptive = false;    // Kelly-adaptive refinement instead of uniform
   std::string solver = "cholmod";  // serial direct solver: cholmod or umfpack
   std::vector<std::string> converge_on{"uy_max_mm"};  // metrics whose error decides the stop
+  long max_dofs = 4000000;  // budget: no level beyond it is solved (refused if the first is)
+  // DOFs of uniform level `level` (the base mesh has about square cells, one across the
+  // shorter side of `g`).
+  static double dofs_at(const struct Geometry& g, int degree, int level);
 };
 
 // Published values a case is checked against (Tables 1-3 of the paper).

@@ -151,6 +151,8 @@ nlohmann::json fem_study_json(const Scene& s, const fem::Study& st) {
           {"ranks", st.finest.ranks},
           {"wall_s", st.wall_s},
           {"reached_tolerance", st.reached_tolerance},
+          {"budget_reached", st.budget_reached},
+          {"max_dofs", s.fem.max_dofs},
           {"tolerance", s.fem.tolerance},
           {"levels", levels}};
 }

@@ -168,6 +168,7 @@ struct Study {
   LevelSolution finest;
   double wall_s = 0;
   bool reached_tolerance = false;
+  bool budget_reached = false;  // stopped because the next level would exceed fem.max_dofs
   std::set<std::string> gated;  // metrics whose error decided the stop
   std::vector<std::string> files;  // VTK files written
 };

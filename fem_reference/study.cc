@@ -48,6 +48,11 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
       break;
     }
     if (solver.level() >= s.fem.refinements) break;
+    // The next uniform level has about four times the DOFs; stop before the budget.
+    if (4.0 * static_cast<double>(dofs.back()) > static_cast<double>(s.fem.max_dofs)) {
+      st.budget_reached = true;
+      break;
+    }
     solver.refine();
   }
   if (!o.vtu_path.empty()) st.files = solver.write_vtu(o.vtu_path);

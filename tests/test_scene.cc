@@ -154,6 +154,12 @@ static std::vector<Bad> bad_cases() {
       {"empty file", "", {}, "geometry: missing"},
       {"dt_factor unstable", kBase + "dt_factor = 1.2\n", {}, "dem\\.dt_factor: must be in"},
       {"spacing not dividing", edit("spacing", "spacing = 0.3"), {}, ""},  // caught at packing
+      {"particle budget", edit("spacing", "spacing = 0.0001"), {},
+       "dem\\.spacing: would make about .* particles, more than dem\\.max_particles"},
+      {"DOF budget", kBase + "[fem]\nmax_dofs = 100\nfirst_level = 3\nrefinements = 4\n", {},
+       "fem\\.max_dofs: the first FEM level would have about"},
+      {"slender body", edit("width", "width = 1.0e7"), {parse_override("dem.spacing=1.0")},
+       "max_dofs|max_particles"},
   };
 }
 
