@@ -112,6 +112,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   nlohmann::json all = nlohmann::json::array();
   std::string csv = csv_header();
   std::vector<std::string> failures;
+  std::vector<CaseComparison> done;
 
   if (!o.dem) {  // the FEM reference alone
     const std::string vtu =
@@ -157,19 +158,28 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
                   << static_cast<long>(step / el) << " steps/s\n";
       };
     if (!root) co.out_dir = o.out_dir;  // FEM pieces are written by every rank
-    const CaseComparison c = compare_case(s, lam, co);
+    CaseComparison c = compare_case(s, lam, co);
     check_finite(s, c.dem_metrics);
     all.push_back(case_json(c));
     csv += csv_rows(c);
     if (!quiet) print_case(c, out);
     for (const auto& g : c.gates)
       if (!g.skipped && !g.pass) failures.push_back(gate_failure(c, g));
+    done.push_back(std::move(c));
   }
   if (!root) return failures.empty() ? 0 : 1;
   const std::string dump = all.dump(2) + "\n";
   if (!o.out_dir.empty()) {
     write_file_atomic((fs::path(o.out_dir) / "results.json").string(), dump);
     write_file_atomic((fs::path(o.out_dir) / "results.csv").string(), csv);
+    std::vector<const CaseComparison*> ptrs;
+    for (const auto& c : done) ptrs.push_back(&c);
+    std::ostringstream md;
+    md << "# " << s.name << "\n\n" << s.description << "\n\n";
+    for (const auto& c : done) md << "## lambda " << c.lambda << "\n\n" << table3_md(c) << "\n"
+                                   << reading_md(c) << "\n";
+    if (!ptrs.empty() && !s.gates.empty()) md << "## Gates\n\n" << gates_md(ptrs);
+    write_file_atomic((fs::path(o.out_dir) / "report.md").string(), md.str());
   }
   if (!o.json.empty()) write_file_atomic(o.json, dump);
   for (const auto& f : failures) std::cerr << "bbm: FAIL " << f << "\n";
@@ -253,7 +263,7 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
              << c.dem.result.bond_count << " bonds, DEM " << fixed(c.dem.result.wall_s * 1e3, 1)
              << " ms; FEM Q" << s.fem.degree << " " << c.fem.finest.dofs << " DOFs, "
              << c.fem.levels.size() << " levels, " << fixed(c.fem.wall_s * 1e3, 1) << " ms.\n\n"
-             << table3_md(c) << "\n";
+             << table3_md(c) << "\n" << reading_md(c) << "\n";
     done.push_back(std::move(c));
   }
 

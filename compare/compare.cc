@@ -519,6 +519,34 @@ std::string gates_md(const std::vector<const CaseComparison*>& cases) {
   return o.str();
 }
 
+std::string reading_md(const CaseComparison& c) {
+  std::ostringstream o;
+  if (!c.has_fem) return "";
+  auto pct = [&](const char* k) {
+    return c.ratios.count(k) ? fx(100 * c.ratios.at(k), 1) + " %" : std::string();
+  };
+  o << "Reading: ";
+  const std::string d = pct("uy_max_mm");
+  if (!d.empty()) {
+    const double r = c.ratios.at("uy_max_mm");
+    o << "the DEM's largest deflection is " << d << " of the FEM's ("
+      << (r < 1 ? "stiffer" : "softer") << " by " << fx(100 * std::abs(r - 1), 1) << " %). ";
+  }
+  int singular = 0;
+  for (const auto& [k, m] : c.fem.metrics)
+    if (m.singular && k.rfind("field_", 0) == 0) ++singular;
+  if (singular)
+    o << singular << " FEM field extreme(s) grow under refinement (singular corners) and are "
+                     "compared through particle averages instead. ";
+  for (const char* k : {"v_quarter_kn", "m_mid_knm"})
+    if (c.ratios.count(k)) o << k << " (section resultant) " << pct(k) << ". ";
+  if (c.comparison.count("field_l2_rel"))
+    o << "Particle stresses differ from the FEM disc averages by "
+      << fx(100 * c.comparison.at("field_l2_rel"), 1) << " % (relative L2).";
+  o << "\n";
+  return o.str();
+}
+
 void write_vtm(const std::string& path,
                const std::vector<std::pair<std::string, std::string>>& blocks) {
   std::ostringstream x;

@@ -74,6 +74,8 @@ std::string csv_rows(const CaseComparison& c);
 std::string table3_md(const CaseComparison& c);
 std::string table3_text(const CaseComparison& c);
 std::string gates_md(const std::vector<const CaseComparison*>& cases);
+// A short reading of one case in words, from its numbers.
+std::string reading_md(const CaseComparison& c);
 
 // A .vtm that opens the DEM .vtp and the FEM field in one ParaView session, same coordinates.
 void write_vtm(const std::string& path, const std::vector<std::pair<std::string, std::string>>&

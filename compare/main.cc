@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
   auto* run_cmd = app.add_subcommand("run", "Solve one scene and report its metrics");
   run_cmd->add_option("scene", run.scene, "scene file (*.toml)")->required();
   run_cmd->add_option("--set", sets, "override a scene key: --set dem.spacing=0.05");
-  run_cmd->add_option("--out", run.out_dir, "folder for results.json (and VTK output)");
+  run.out_dir = "build/verify";
+  run_cmd->add_option("--out", run.out_dir,
+                      "folder for results.json, results.csv, report.md and VTK files")
+      ->capture_default_str();
   run_cmd->add_option("--json", run.json, "write results.json here");
   run_cmd->add_flag("--quiet,-q", run.quiet, "print nothing but errors");
   std::string only;

@@ -201,3 +201,23 @@ TEST(Model, FixedBeamIsSymmetric) {
       }
   EXPECT_GT(checked, 10);
 }
+
+// The breakage flag of eqs. (7)(8): in the mesh 1 column under F / 11 per chain every vertical
+// bond carries N = -F/11, so sigma_min = -F / (11 A) with A = b 2 lambda r; a compressive
+// strength just below |sigma_min| flags every vertical bond (21 * 11 - 11 = 220 of them), just
+// above flags none.
+TEST(Model, BreakageFlagAgainstAllowableStress) {
+  Scene s = column(Packing::square);
+  const double A = 1.0 * 2 * 1.0 * 0.05, sigma = 15e6 / 11 / A;
+  for (double factor : {0.999, 1.001}) {
+    s.material.compressive_strength = factor * sigma;
+    Model m = build_model(s, 1.0);
+    m.f_ext.setZero();
+    for (int k : m.particles.on(Edge::top)) m.f_ext[3 * k + 1] = -15e6 / 11;
+    const Result r = post_process(m, solve_static(m));
+    int broken = 0;
+    for (uint8_t b : r.bonds.broken) broken += b;
+    EXPECT_EQ(broken, factor < 1 ? 220 : 0) << factor;
+    EXPECT_EQ(r.metrics.at("bonds_broken"), broken);
+  }
+}
