@@ -15,6 +15,10 @@ int main(int argc, char** argv) {
   fem::MpiSession mpi(argc, argv);  // MPI only when started by mpirun
   CLI::App app{"bbm: DEM-BBM vs FEM verification suite (Varga & Cermak 2023)"};
   app.require_subcommand(1);
+  // One line for a command-line error too, like every other bad input.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("bbm: error: command line: ") + e.what() + " (see bbm --help)\n";
+  });
   std::vector<std::string> sets;
   auto parse_sets = [&]() {
     std::vector<Override> out;

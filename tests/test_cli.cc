@@ -116,3 +116,38 @@ TEST(Cli, CalibrateJsonShapeAndMesh1Law) {
   EXPECT_NEAR(j["lambda_star_fit"].get<double>(), 10.0 / 11.0, 1e-9);
   EXPECT_NEAR(j["lambda_star_root"].get<double>(), 10.0 / 11.0, 1e-8);
 }
+
+// The rest of the catalogue of bad invocations: each one line on stderr, exit code 2.
+TEST(Cli, BadInvocationsAreOneLineExit2) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_bad_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "a_folder");
+  std::ofstream(dir / "empty.toml").close();
+  {
+    std::ofstream bin(dir / "binary.toml", std::ios::binary);
+    for (int k = 0; k < 256; ++k) bin.put(static_cast<char>((k * 37) % 256));
+  }
+  const std::string fb = kCases + "/fixed_beam.toml";
+  const std::pair<std::string, std::string> cases[] = {
+      {"run " + (dir / "a_folder").string(), "is a directory"},
+      {"run " + (dir / "empty.toml").string(), "geometry: missing"},
+      {"run " + (dir / "binary.toml").string(), "not valid TOML"},
+      {"run " + fb + " --only dem --out /proc/no/such/folder", "cannot create the output folder"},
+      {"run", "scene is required"},
+      {"frobnicate", "command line"},
+      {"run " + fb + " --threads 0", "--threads"},
+      {"run " + fb + " --set dem.packing=voronoi", "dem.packing"},
+      {"run " + fb + " --set material.poisson=nan", "material.poisson: must be a finite number"},
+      {"run " + fb + " --set dem.spacing=1e-5", "dem.max_particles"},
+      {"calibrate " + fb, "calibrate needs two or more lambdas"},
+      {"calibrate " + fb + " --lambdas 1.0", "give two or more values"},
+      {"verify --cases /nonexistent", "not a folder of scene files"},
+      {"verify --cases " + (dir / "a_folder").string(), "holds no *.toml scene"},
+  };
+  for (const auto& [args, needle] : cases) {
+    const Outcome r = bbm(args);
+    EXPECT_EQ(r.code, 2) << args << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
+  }
+}
