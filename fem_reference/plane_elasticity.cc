@@ -336,18 +336,26 @@ struct Solver::Impl {
     c.close();
   }
 
-  std::vector<std::string> output(const DoFHandler<dim>& dh, const Vector<double>& u,
-                                  std::string path = "") {
-    if (path.empty()) path = opt.vtu_path;
-    DataOut<dim> out;
+  // Displacement as a vector field and the stresses of StressPostprocessor, patches of the
+  // element degree (so ParaView sees the Q_p field, not its vertex values).
+  template <class Vec>
+  void fill_data_out(DataOut<dim>& out, const DoFHandler<dim>& dh, const Vec& u,
+                     StressPostprocessor& post) {
     out.attach_dof_handler(dh);
     std::vector<DataComponentInterpretation::DataComponentInterpretation> interp(
         dim, DataComponentInterpretation::component_is_part_of_vector);
     out.add_data_vector(u, std::vector<std::string>(dim, "displacement"),
                         DataOut<dim>::type_dof_data, interp);
-    StressPostprocessor post(lame_c);
     out.add_data_vector(u, post);
     out.build_patches(fe.degree);
+  }
+
+  std::vector<std::string> output(const DoFHandler<dim>& dh, const Vector<double>& u,
+                                  std::string path = "") {
+    if (path.empty()) path = opt.vtu_path;
+    DataOut<dim> out;
+    StressPostprocessor post(lame_c);  // must outlive build_patches
+    fill_data_out(out, dh, u, post);
     const std::string tmp = temp_name(path);
     {
       std::ofstream f(tmp);
@@ -524,14 +532,8 @@ struct Solver::Impl {
     if (path.empty()) path = opt.vtu_path;
     MPI_Comm comm = MPI_COMM_WORLD;
     DataOut<dim> out;
-    out.attach_dof_handler(dh);
-    std::vector<DataComponentInterpretation::DataComponentInterpretation> interp(
-        dim, DataComponentInterpretation::component_is_part_of_vector);
-    out.add_data_vector(u, std::vector<std::string>(dim, "displacement"),
-                        DataOut<dim>::type_dof_data, interp);
-    StressPostprocessor post(lame_c);
-    out.add_data_vector(u, post);
-    out.build_patches(fe.degree);
+    StressPostprocessor post(lame_c);  // must outlive build_patches
+    fill_data_out(out, dh, u, post);
     const fs::path target(path);
     std::vector<std::string> files;
     const std::string stem = target.stem().string();

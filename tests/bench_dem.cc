@@ -6,26 +6,14 @@
 #include "dem/alloc_tuning.h"
 #include "dem/explicit.h"
 #include "dem/model.h"
+#include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::dem;
 
 namespace {
 
-Scene fixed_beam(double spacing) {
-  Scene s;
-  s.file = "fixed_beam";
-  s.geometry = {6.0, 1.0, 1.0};
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
-  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
-  s.dem.packing = Packing::square_centered;
-  s.dem.spacing = spacing;
-  s.dem.lambdas = {0.715};
-  return s;
-}
+Scene fixed_beam(double spacing) { return test::fixed_beam_scene(spacing); }
 
 // The whole static pipeline: packing, bonds, model, mechanism checks, assembly,
 // factorisation, solve, bond and particle stresses, metrics.

@@ -8,6 +8,7 @@
 
 #include "dem/alloc_tuning.h"
 #include "fem_reference/fem.h"
+#include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::fem;
@@ -15,14 +16,7 @@ using namespace bbm::fem;
 namespace {
 
 Scene fixed_beam() {
-  Scene s;
-  s.file = "fixed_beam";
-  s.geometry = {6.0, 1.0, 1.0};
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
-  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
+  Scene s = test::fixed_beam_scene();
   s.fem.degree = 2;
   s.fem.refinements = 7;
   s.fem.tolerance = 1e-4;

@@ -14,17 +14,14 @@
 
 #include "compare/compare.h"
 
+#include "test_util.h"
+
 using namespace bbm;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / (name + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using test::fresh_dir;
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);

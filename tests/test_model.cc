@@ -6,6 +6,7 @@
 
 #include "cases/analytic.h"
 #include "dem/model.h"
+#include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::dem;
@@ -176,16 +177,7 @@ TEST(Model, OnePinLeavesRotationFree) {
 // Symmetry: the fixed beam is symmetric about x = L/2, so mirror particles have equal u_y and
 // opposite u_x (to solver rounding, 1e-9 relative).
 TEST(Model, FixedBeamIsSymmetric) {
-  Scene s;
-  s.file = "beam";
-  s.geometry = {6.0, 1.0, 1.0};
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
-  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
-  s.dem.packing = Packing::square_centered;
-  s.dem.spacing = 0.1;
+  const Scene s = test::fixed_beam_scene(0.1);
   const Model m = build_model(s, 0.715);
   const Eigen::VectorXd u = solve_static(m);
   const Particles& p = m.particles;

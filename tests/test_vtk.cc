@@ -13,18 +13,15 @@
 
 #include "dem/run.h"
 
+#include "test_util.h"
+
 using namespace bbm;
 using namespace bbm::dem;
 namespace fs = std::filesystem;
 
 namespace {
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / (name + std::to_string(::getpid()));
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+using test::fresh_dir;
 
 vtkSmartPointer<vtkPolyData> read(const fs::path& p) {
   vtkNew<vtkXMLPolyDataReader> r;

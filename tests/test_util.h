@@ -1,0 +1,39 @@
+// Helpers shared by the tests and benchmarks: scenes built in code, fresh folders.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <unistd.h>
+
+#include "cases/scene.h"
+
+namespace bbm::test {
+
+// The paper's fixed beam (section 4) without a file: 6 m x 1 m x 1 m, clamped ends, 250 kN/m.
+inline Scene fixed_beam_scene(double spacing = 0.1) {
+  Scene s;
+  s.file = "fixed_beam";
+  s.name = "fixed_beam";
+  s.geometry = {6.0, 1.0, 1.0};
+  s.material.young = 30e9;
+  s.material.poisson = 0.25;
+  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
+  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
+  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
+  s.dem.packing = Packing::square_centered;
+  s.dem.spacing = spacing;
+  s.dem.lambdas = {0.715};
+  s.analytic = AnalyticKind::fixed_beam_uniform;
+  return s;
+}
+
+// An empty folder under the temporary directory, unique to this process.
+inline std::filesystem::path fresh_dir(const std::string& name) {
+  const std::filesystem::path d =
+      std::filesystem::temp_directory_path() / (name + std::to_string(::getpid()));
+  std::filesystem::remove_all(d);
+  std::filesystem::create_directories(d);
+  return d;
+}
+
+}  // namespace bbm::test
