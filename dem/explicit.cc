@@ -392,10 +392,11 @@ struct InverseScaledStiffness {
 
 }  // namespace
 
-Spectrum estimate_spectrum(const Model& m) {
+Spectrum estimate_spectrum(const Model& m) { return estimate_spectrum(m, BondKernel::build(m)); }
+
+Spectrum estimate_spectrum(const Model& m, const BondKernel& kernel) {
   const auto t0 = std::chrono::steady_clock::now();
   Spectrum sp;
-  const BondKernel kernel = BondKernel::build(m);
   const ExplicitSystem sys = explicit_system(m, kernel, 1);
   ScaledStiffness op;
   op.kernel = &kernel;
@@ -473,11 +474,11 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
   run.model = build_model(scene, lambda);
   const Model& m = run.model;
   run.scheme = scheme;
-  run.spectrum = estimate_spectrum(m);
+  const BondKernel kernel = BondKernel::build(m);
+  run.spectrum = estimate_spectrum(m, kernel);
   run.damping = default_damping(scheme, run.spectrum);
   run.dt_crit = critical_dt(scheme, run.damping, run.spectrum.omega_min, run.spectrum.omega_max);
   run.dt = scene.dem.dt_factor * run.dt_crit;
-  const BondKernel kernel = BondKernel::build(m);
   const ExplicitSystem sys = explicit_system(m, kernel, threads);
   ExplicitOptions o;
   o.scheme = scheme;

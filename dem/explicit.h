@@ -135,6 +135,7 @@ struct Spectrum {
   double wall_s = 0.0, omega_max_s = 0.0;
 };
 Spectrum estimate_spectrum(const Model& m);
+Spectrum estimate_spectrum(const Model& m, const BondKernel& kernel);  // reuse a built kernel
 
 // Steps the spectrum allows: the optimal rate of a two-step stationary iteration (heavy ball
 // with optimal step and momentum) is rho = (omega_max - omega_min) / (omega_max + omega_min)
