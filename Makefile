@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test verify bench pictures test-sanitize clean
+.PHONY: all deps configure build test verify bench pictures test-sanitize fuzz clean
 
 all: build
 
@@ -35,6 +35,16 @@ pictures: verify
 	@status=0; for v in $(BUILD)/verify/*.vtm; do \
 	  xvfb-run -a pvbatch compare/paraview_case.py $$v $${v%.vtm}.png || status=1; done; \
 	  $(MAKE) deps; exit $$status
+
+# libFuzzer on scene loading + validation + --set parsing (clang), seed corpus tests/fuzz/corpus.
+FUZZ_SECONDS ?= 60
+fuzz: deps
+	@.ci/install-deps .ci/debian-packages-fuzz.txt
+	CC=clang CXX=clang++ cmake -S . -B $(BUILD)-fuzz -DBBM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
+	cmake --build $(BUILD)-fuzz -j $(JOBS)
+	mkdir -p $(BUILD)-fuzz/corpus && cp tests/fuzz/corpus/* $(BUILD)-fuzz/corpus/
+	$(BUILD)-fuzz/bin/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	  $(BUILD)-fuzz/corpus
 
 test-sanitize: deps
 	cmake -S . -B $(BUILD)-sanitize -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBBM_SANITIZE=ON $(CMAKE_FLAGS)
