@@ -151,7 +151,9 @@ class TableReader {
   double number_of(const std::string& key, const toml::node& n,
                    const std::function<bool(double)>& ok, const std::string& rule) const {
     if (!n.is_number()) fail(key, std::string("expected a number, got ") + type_name(n), &n);
-    const double v = n.value<double>().value();
+    // toml++ will not hand out a large integer (beyond 2^53) as a double; convert it here.
+    const double v = n.is_integer() ? static_cast<double>(n.value<int64_t>().value())
+                                    : n.value<double>().value();
     if (!std::isfinite(v)) fail(key, "must be a finite number (got " + fmt(v) + ")", &n);
     if (ok && !ok(v)) fail(key, "must be " + rule + " (got " + fmt(v) + ")", &n);
     return v;

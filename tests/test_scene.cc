@@ -156,6 +156,8 @@ static std::vector<Bad> bad_cases() {
       {"spacing not dividing", edit("spacing", "spacing = 0.3"), {}, ""},  // caught at packing
       {"particle budget", edit("spacing", "spacing = 0.0001"), {},
        "dem\\.spacing: would make about .* particles, more than dem\\.max_particles"},
+      {"huge integer (found by the fuzzer)", edit("height", "height = 2666666666666666666"), {},
+       "^bad\\.toml:\\d+: (supports|dem\\.spacing): "},
       {"DOF budget", kBase + "[fem]\nmax_dofs = 100\nfirst_level = 3\nrefinements = 4\n", {},
        "fem\\.max_dofs: the first FEM level would have about"},
       {"slender body", edit("width", "width = 1.0e7"), {parse_override("dem.spacing=1.0")},
