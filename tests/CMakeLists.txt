@@ -23,9 +23,9 @@ bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc tes
 bbm_add_test(test_slow slow test_mpi.cc)
 
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).
-add_executable(bench_dem bench_dem.cc)
+add_executable(bench_dem bench_dem.cc bench_main.cc)
 target_link_libraries(bench_dem PRIVATE bbm_dem benchmark::benchmark)
-add_executable(bench_fem bench_fem.cc)
+add_executable(bench_fem bench_fem.cc bench_main.cc)
 target_link_libraries(bench_fem PRIVATE bbm_fem benchmark::benchmark)
 
 # The gated cases: `bbm verify` over cases/ (exit code 1 if a gate or a Table 1 tolerance fails).

@@ -3,7 +3,6 @@
 // (~20k particles) <= 1 s; bond detection for 10^6 particles <= 1 s.
 #include <benchmark/benchmark.h>
 
-#include "dem/alloc_tuning.h"
 #include "dem/explicit.h"
 #include "dem/model.h"
 #include "test_util.h"
@@ -113,11 +112,3 @@ void BM_ExplicitFixedBeamToStatic(benchmark::State& st) {
 BENCHMARK(BM_ExplicitFixedBeamToStatic)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  bbm::tune_allocator_for_repeated_solves();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

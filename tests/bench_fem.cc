@@ -6,7 +6,6 @@
 
 #include <cmath>
 
-#include "dem/alloc_tuning.h"
 #include "fem_reference/fem.h"
 #include "test_util.h"
 
@@ -49,11 +48,3 @@ void BM_FemFixedBeamTo1e4(benchmark::State& st) {
 BENCHMARK(BM_FemFixedBeamTo1e4)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
-
-int main(int argc, char** argv) {
-  bbm::tune_allocator_for_repeated_solves();
-  benchmark::Initialize(&argc, argv);
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}

@@ -1,0 +1,13 @@
+// Shared main of the benchmarks: the allocator keeps freed memory (dem/alloc_tuning.h), so the
+// figures are those of repeated solves, not of first-touch page faults.
+#include <benchmark/benchmark.h>
+
+#include "dem/alloc_tuning.h"
+
+int main(int argc, char** argv) {
+  bbm::tune_allocator_for_repeated_solves();
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
