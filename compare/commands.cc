@@ -250,6 +250,7 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
   for (const Scene& s : scenes) {
     CompareOptions co;
     co.out_dir = o.out_dir;
+    co.dem.threads = o.threads;
     CaseComparison c = compare_case(s, s.dem.lambda(), co);
     check_finite(s, c.dem_metrics);
     results.push_back(case_json(c));

@@ -37,6 +37,7 @@ struct VerifyOptions {
   std::string cases_dir = "cases";
   std::string out_dir = "build/verify";
   bool quiet = false;
+  int threads = 1;  // explicit DEM kernel (cases with dem.solver = "explicit")
 };
 int cmd_verify(const VerifyOptions& o, std::ostream& out);
 

@@ -39,8 +39,11 @@ int main(int argc, char** argv) {
   std::string only;
   run_cmd->add_option("--only", only, "run one solver only: dem or fem")
       ->check(CLI::IsMember({"dem", "fem"}));
-  run_cmd->add_option("--threads", run.threads, "threads for the explicit kernel")
-      ->check(CLI::Range(1, 256));
+  run_cmd->add_option("--threads", run.threads,
+                      "threads for the explicit DEM kernel (results are bitwise the same on any "
+                      "count; the FEM runs one thread per MPI rank)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   run_cmd->add_option("--frame-every", run.frame_every,
                       "explicit runs with --out: a VTK frame every N steps and a .pvd")
       ->check(CLI::Range(0L, 1000000000L));
@@ -59,6 +62,9 @@ int main(int argc, char** argv) {
   ver_cmd->add_option("--cases", ver.cases_dir, "folder of scene files")->capture_default_str();
   ver_cmd->add_option("--out", ver.out_dir, "output folder")->capture_default_str();
   ver_cmd->add_flag("--quiet,-q", ver.quiet, "print only the summary lines");
+  ver_cmd->add_option("--threads", ver.threads, "threads, as for run")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
 
   try {
     app.parse(argc, argv);

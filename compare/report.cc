@@ -1,6 +1,9 @@
 #include "compare/report.h"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -19,6 +22,16 @@ void ensure_dir(const std::string& dir) {
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
     throw InputError("--out", dir, "cannot create the output folder (" + ec.message() + ")");
+  // Probe by creating a file, not by permission bits: root, ACLs and read-only mounts all
+  // decide differently, and the user should hear before the solve, not after it.
+  std::string probe = (fs::path(dir) / ".bbm_probe_XXXXXX").string();
+  const int fd = ::mkstemp(probe.data());
+  if (fd < 0)
+    throw InputError("--out", dir,
+                     std::string("the output folder is not writable (") + std::strerror(errno) +
+                         ")");
+  ::close(fd);
+  std::remove(probe.c_str());
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
@@ -92,8 +105,8 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
         {"omega_max_method", e.spectrum.omega_max_method},
         {"alpha", e.damping.alpha},
         {"beta", e.damping.beta},
-        {"spectrum_s", e.spectrum.wall_s},
-        {"integrate_s", e.stats.wall_s},
+        {"spectrum_wall_s", e.spectrum.wall_s},
+        {"integrate_wall_s", e.stats.wall_s},
         {"residual_history", hist}};
   }
   if (!run.files.empty()) j["dem"]["vtk"] = run.files;

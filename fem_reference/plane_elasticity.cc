@@ -13,6 +13,7 @@
 #include <deal.II/base/function.h>
 #include <deal.II/base/index_set.h>
 #include <deal.II/base/mpi.h>
+#include <deal.II/base/multithread_info.h>
 #include <deal.II/base/quadrature_lib.h>
 #include <deal.II/base/utilities.h>
 #include <deal.II/distributed/grid_refinement.h>
@@ -348,6 +349,11 @@ struct Solver::Impl {
                         DataOut<dim>::type_dof_data, interp);
     out.add_data_vector(u, post);
     out.build_patches(fe.degree);
+    // No date in the file header: the same scene gives byte-identical files (tests compare
+    // outputs of two runs).
+    DataOutBase::VtkFlags flags;
+    flags.print_date_and_time = false;
+    out.set_flags(flags);
   }
 
   std::vector<std::string> output(const DoFHandler<dim>& dh, const Vector<double>& u,
@@ -582,7 +588,26 @@ struct Solver::Impl {
   }
 };
 
-Solver::Solver(const Scene& s, const SolveOptions& o) : impl_(std::make_unique<Impl>(s, o)) {}
+namespace {
+// deal.II's task pool runs on one thread in every process. With two threads the element
+// stiffness came out different in the last bit (entries that are zero in exact arithmetic
+// took different round-off, 1e-18 relative; every metric moved at 1e-14): results would depend
+// on the machine's core count. The pool bought nothing measurable here (assembly is a serial
+// loop, CHOLMOD and UMFPACK run on serial BLAS; fixed beam 50k DOFs: 1.23 s on either count),
+// and the FEM's parallelism is MPI ranks, which MPI_InitFinalize already keeps at one thread.
+void pin_task_pool() {
+  static const bool once = [] {
+    MultithreadInfo::set_thread_limit(1);
+    return true;
+  }();
+  (void)once;
+}
+}  // namespace
+
+Solver::Solver(const Scene& s, const SolveOptions& o) {
+  pin_task_pool();
+  impl_ = std::make_unique<Impl>(s, o);
+}
 Solver::~Solver() = default;
 LevelSolution Solver::solve() {
   return impl_->parallel ? impl_->solve_parallel() : impl_->solve_serial();
@@ -667,6 +692,7 @@ Tensor<1, dim> body_force(const Point<dim>& p, Lame l) {
 }  // namespace
 
 ManufacturedErrors manufactured_study(int degree, int levels) {
+  pin_task_pool();
   const Lame l{1.5, 1.0};
   ManufacturedErrors out;
   Triangulation<dim> tria;

@@ -1,5 +1,6 @@
 # GoogleTest through ctest. Labels: unit (fast, closed forms and invariants), accuracy (the
-# paper's tables and accuracy gates), slow (long or MPI runs).
+# paper's tables and accuracy gates), robust (determinism over every shipped case, killed runs),
+# slow (long or MPI runs).
 add_library(bbm_test_main STATIC test_main.cc)
 target_link_libraries(bbm_test_main PUBLIC GTest::gtest bbm_fem)
 
@@ -18,7 +19,8 @@ endfunction()
 
 bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
-  test_vtk.cc test_fem.cc test_compare.cc test_robust.cc)
+  test_vtk.cc test_fem.cc test_compare.cc)
+bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc)
 bbm_add_test(test_slow slow test_mpi.cc)
 

@@ -5,6 +5,8 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -14,35 +16,106 @@ namespace fs = std::filesystem;
 
 namespace {
 
-nlohmann::json run_json(const std::string& args, const std::string& tag) {
-  const fs::path json =
-      fs::temp_directory_path() / ("bbm_det_" + tag + std::to_string(::getpid()) + ".json");
-  const std::string cmd = std::string(BBM_CLI) + " run " + args + " --quiet --json " + json.string();
-  const int rc = std::system(cmd.c_str());
-  EXPECT_TRUE(rc == 0 || WEXITSTATUS(rc) == 1) << cmd;  // 1: a gate failed, the JSON is whole
-  std::ifstream in(json);
-  return nlohmann::json::parse(in);
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
 }
 
-// Metric values only (wall times differ from run to run).
-nlohmann::json values(const nlohmann::json& j) {
-  nlohmann::json out;
-  out["dem"] = j[0]["dem"]["metrics"];
-  for (auto it = j[0]["fem"]["metrics"].begin(); it != j[0]["fem"]["metrics"].end(); ++it)
-    out["fem"][it.key()] = it.value()["value"];
-  if (j[0].contains("ratios")) out["ratios"] = j[0]["ratios"];
-  return out;
+// results.json without what must differ between runs: wall times (every key ending in
+// "wall_s"), and the output folder in file paths.
+nlohmann::json without_times(nlohmann::json j, const std::string& folder) {
+  if (j.is_object()) {
+    nlohmann::json kept = nlohmann::json::object();
+    for (auto& [k, v] : j.items()) {
+      const bool wall = k.size() >= 6 && k.compare(k.size() - 6, 6, "wall_s") == 0;
+      if (!wall) kept[k] = without_times(v, folder);
+    }
+    j = kept;
+  } else if (j.is_array()) {
+    for (auto& v : j) v = without_times(v, folder);
+  } else if (j.is_string()) {
+    std::string t = j.get<std::string>();
+    for (auto at = t.find(folder); at != std::string::npos; at = t.find(folder))
+      t.replace(at, folder.size(), "OUT");
+    j = t;
+  }
+  return j;
 }
+
+std::vector<std::string> shipped_cases() {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(BBM_SOURCE_DIR "/cases"))
+    if (e.path().extension() == ".toml") names.push_back(e.path().stem().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+struct CaseRun {
+  nlohmann::json results;
+  std::map<std::string, std::string> vtk;  // file name -> bytes
+};
+
+CaseRun run_case(const std::string& name, int threads, const std::string& tag,
+                 const std::string& extra = "") {
+  const fs::path dir = fs::temp_directory_path() /
+                       ("bbm_rep_" + name + "_" + tag + "_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string cmd = std::string(BBM_CLI) + " run " + BBM_SOURCE_DIR "/cases/" + name +
+                          ".toml --quiet --threads " + std::to_string(threads) + " --out " +
+                          dir.string() + " " + extra;
+  const int rc = std::system(cmd.c_str());
+  // 0, or 1 when a gate fails (the files are whole either way; the gates are verify's job).
+  EXPECT_TRUE(WIFEXITED(rc) && WEXITSTATUS(rc) <= 1) << cmd;
+  CaseRun r;
+  std::ifstream in(dir / "results.json");
+  r.results = without_times(nlohmann::json::parse(in), dir.string());
+  for (const auto& e : fs::directory_iterator(dir)) {
+    const std::string ext = e.path().extension().string();
+    if (ext == ".vtp" || ext == ".vtu" || ext == ".vtm" || ext == ".pvtu")
+      r.vtk[e.path().filename().string()] = slurp(e.path());
+  }
+  fs::remove_all(dir);
+  return r;
+}
+
+// The first few differences of two results.json, as JSON patch paths (not the whole files).
+std::string differences(const nlohmann::json& a, const nlohmann::json& b) {
+  const nlohmann::json d = nlohmann::json::diff(a, b);
+  std::string out;
+  for (size_t k = 0; k < std::min<size_t>(d.size(), 5); ++k) out += d[k].dump() + "\n";
+  return out + std::to_string(d.size()) + " difference(s)";
+}
+
+void expect_same(const CaseRun& a, const CaseRun& b, const std::string& what) {
+  ASSERT_FALSE(a.vtk.empty());
+  EXPECT_TRUE(a.results == b.results) << what << ":\n" << differences(a.results, b.results);
+  for (const auto& [file, bytes] : a.vtk) {
+    ASSERT_TRUE(b.vtk.count(file)) << file << " missing: " << what;
+    EXPECT_TRUE(bytes == b.vtk.at(file)) << file << " differs: " << what;
+  }
+}
+
+class EveryShippedCase : public ::testing::TestWithParam<std::string> {};
 
 }  // namespace
 
-// Two runs of the same scene give bitwise identical metrics; an explicit run on 1 and on 2
-// threads too (the slab-ordered kernel sums every particle's forces in one order).
-TEST(Robust, ResultsAreDeterministic) {
-  const std::string scene = BBM_SOURCE_DIR "/cases/fixed_beam.toml --set fem.refinements=3";
-  EXPECT_EQ(values(run_json(scene, "a")), values(run_json(scene, "b")));
-  const std::string ex = scene + " --set dem.solver=explicit --set fem.refinements=2";
-  EXPECT_EQ(values(run_json(ex + " --threads 1", "c")), values(run_json(ex + " --threads 2", "d")));
+// Every shipped case, run twice on one thread and once on two: results.json identical in every
+// value but the wall times, and every VTK file byte for byte. Exact equality is the claim (no
+// tolerance): nothing in either solver may depend on timing, thread count or memory layout.
+TEST_P(EveryShippedCase, IsBitwiseReproducibleOnOneAndTwoThreads) {
+  const CaseRun a = run_case(GetParam(), 1, "a");
+  expect_same(a, run_case(GetParam(), 1, "b"), "two runs on one thread");
+  expect_same(a, run_case(GetParam(), 2, "c"), "one thread and two threads");
+}
+INSTANTIATE_TEST_SUITE_P(Robust, EveryShippedCase, ::testing::ValuesIn(shipped_cases()),
+                         [](const auto& info) { return info.param; });
+
+// The explicit solver (the only threaded part) on one and two threads: the slab-ordered kernel
+// sums every particle's bond forces in one order whatever the thread count.
+TEST(Robust, ExplicitRunIsBitwiseTheSameOnOneAndTwoThreads) {
+  const std::string ex = "--set dem.solver=explicit --set fem.refinements=2";
+  expect_same(run_case("fixed_beam", 1, "e1", ex), run_case("fixed_beam", 2, "e2", ex),
+              "explicit on one and two threads");
 }
 
 // A run killed midway leaves no results.json and no VTK file under its final name that is not
