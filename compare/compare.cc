@@ -323,7 +323,10 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     };
     const bool fem_singular = c.has_fem && c.fem.metrics.count(g.metric) &&
                               c.fem.metrics.at(g.metric).singular;
-    if (fem_singular && g.on != "analytic_ratio") {
+    if (lambda != s.dem.lambda()) {
+      // A gate's bounds are derived for one lambda (a ratio's closed form moves with it).
+      missing("gates hold at the first dem.lambda entry");
+    } else if (fem_singular && g.on != "analytic_ratio") {
       missing("FEM value flagged singular: never gated");
     } else if (g.on == "ratio") {
       if (c.ratios.count(g.metric))

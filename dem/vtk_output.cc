@@ -5,6 +5,7 @@
 #include <vtkDoubleArray.h>
 #include <vtkIntArray.h>
 #include <vtkNew.h>
+#include <vtkObject.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
@@ -122,7 +123,9 @@ void write_vtp(const std::string& path, const Model& m, const Result& r,
   writer->SetInputData(poly);
   writer->SetDataModeToAppended();
   writer->EncodeAppendedDataOff();
-  if (writer->Write() != 1) {
+  // VTK prints its own multi-line errors to stderr; ours is the one line the CLI shows.
+  vtkObject::GlobalWarningDisplayOff();
+  if (writer->Write() != 1 || writer->GetErrorCode() != 0) {
     std::remove(tmp.c_str());
     throw InputError(path, "", "cannot write the VTK file");
   }

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -17,11 +18,11 @@ struct Outcome {
 };
 
 // Run the bbm binary with arguments (a shell-quoted string), capturing stdout and stderr.
-Outcome bbm(const std::string& args) {
+Outcome bbm(const std::string& args, const std::string& prefix = "") {
   const fs::path dir = fs::temp_directory_path() / ("bbm_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string o = (dir / "out").string(), e = (dir / "err").string();
-  const std::string cmd = std::string(BBM_CLI) + " " + args + " >" + o + " 2>" + e;
+  const std::string cmd = prefix + std::string(BBM_CLI) + " " + args + " >" + o + " 2>" + e;
   const int status = std::system(cmd.c_str());
   Outcome r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -150,4 +151,56 @@ TEST(Cli, BadInvocationsAreOneLineExit2) {
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
   }
+}
+
+// An output folder that exists but cannot be written to is refused before the solve, in one
+// line. Root writes anywhere, so as root the run drops every capability first (setpriv, from
+// util-linux, which every Debian system has): the permission bits then hold for it too.
+TEST(Cli, UnwritableOutputFolderIsOneLineExit2) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_ro_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                           fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);
+  std::string prefix;
+  if (::geteuid() == 0) {
+    if (!fs::exists("/usr/bin/setpriv")) GTEST_SKIP() << "root without setpriv";
+    prefix = "/usr/bin/setpriv --inh-caps=-all --bounding-set=-all ";
+  }
+  const std::string outs[] = {dir.string(), (dir / "sub").string()};
+  for (const std::string& out : outs) {
+    const Outcome r =
+        bbm("run " + kCases + "/fixed_beam.toml --quiet --only dem --out " + out, prefix);
+    EXPECT_EQ(r.code, 2) << out << ": " << r.err;
+    EXPECT_EQ(lines(r.err), 1) << out << ": " << r.err;
+    EXPECT_NE(r.err.find(out), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("Permission denied"), std::string::npos) << r.err;
+  }
+  EXPECT_TRUE(fs::is_empty(dir));  // not even a temporary file or the probe
+  fs::permissions(dir, fs::perms::owner_all);
+  fs::remove_all(dir);
+}
+
+// A scene that lists several lambdas (a calibration series) is gated at the first one only:
+// the gates' bounds are derived for it (mesh 1: d/d_a = (10/11)/lambda moves with lambda). The
+// run passes, and the other lambdas report their gates as skipped, never as failed.
+TEST(Cli, SeriesIsGatedAtTheFirstLambdaOnly) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_series_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const Outcome r = bbm("run " + kCases + "/axial_mesh1.toml --quiet --out " + dir.string());
+  ASSERT_EQ(r.code, 0) << r.err;
+  std::ifstream in(dir / "results.json");
+  const auto j = nlohmann::json::parse(in);
+  ASSERT_GE(j.size(), 2u);
+  ASSERT_FALSE(j[0]["gates"].empty());
+  for (const auto& g : j[0]["gates"]) EXPECT_EQ(g["pass"], true) << g.dump();
+  for (size_t k = 1; k < j.size(); ++k) {
+    EXPECT_NE(j[k]["dem"]["lambda"], j[0]["dem"]["lambda"]);
+    for (const auto& g : j[k]["gates"]) {
+      EXPECT_TRUE(g["pass"].is_null()) << g.dump();
+      EXPECT_NE(g["note"].get<std::string>().find("first dem.lambda"), std::string::npos);
+    }
+  }
+  fs::remove_all(dir);
 }
