@@ -11,6 +11,7 @@
 #include <functional>
 #include <set>
 #include <sstream>
+#include <unistd.h>
 
 #define TOML_ENABLE_FORMATTERS 0
 #include <toml++/toml.h>
@@ -49,6 +50,21 @@ const char* packing_name(Packing p) {
 
 const char* dem_solver_name(DemSolver s) {
   return s == DemSolver::static_solve ? "static" : "explicit";
+}
+
+double estimated_particles(const Scene& s) {
+  // (W/s + 1)(H/s + 1) discs, about twice that with the centre discs, 2/sqrt(3) times that in
+  // hexagonal rows.
+  return (s.geometry.width / s.dem.spacing + 1) * (s.geometry.height / s.dem.spacing + 1) *
+         (s.dem.packing == Packing::square_centered ? 2.0 : 1.0) *
+         (s.dem.packing == Packing::hexagonal ? 2.0 / std::sqrt(3.0) : 1.0);
+}
+
+long MemoryModel::default_budget_mib() {
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages <= 0 || page <= 0) return 16L * 1024;  // unknown: assume a 20 GiB machine
+  return static_cast<long>(0.8 * static_cast<double>(pages) * static_cast<double>(page) /
+                           (1024.0 * 1024.0));
 }
 
 double FemSettings::dofs_at(const Geometry& g, int degree, int level) {
@@ -372,6 +388,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
     if (auto p = stem.rfind(".toml"); p != std::string::npos) stem = stem.substr(0, p);
     s.name = root.string("name", stem);
     s.description = root.string("description", std::string());
+    s.max_memory_mib =
+        root.integer("max_memory_mib", MemoryModel::default_budget_mib(), 64, 1L << 40);
   }
 
   {  // [geometry]
@@ -485,12 +503,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.dem.max_steps = d.integer("max_steps", s.dem.max_steps, 1, 1000000000L);
     s.dem.max_particles = d.integer("max_particles", s.dem.max_particles, 1, 100000000L);
     d.finish();
-    // Refuse a packing beyond the budget before anything is allocated: (W/s + 1)(H/s + 1)
-    // discs, about twice that with the centre discs.
-    const double est = (s.geometry.width / s.dem.spacing + 1) *
-                       (s.geometry.height / s.dem.spacing + 1) *
-                       (s.dem.packing == Packing::square_centered ? 2.0 : 1.0) *
-                       (s.dem.packing == Packing::hexagonal ? 2.0 / std::sqrt(3.0) : 1.0);
+    // Refuse a packing beyond the budget before anything is allocated.
+    const double est = estimated_particles(s);
     if (est > static_cast<double>(s.dem.max_particles))
       d.fail("spacing", "would make about " + fmt(est) + " particles, more than dem.max_particles = " +
                             std::to_string(s.dem.max_particles) + " (raise the budget or the spacing)");
@@ -594,6 +608,26 @@ Scene parse_scene(const std::string& text, const std::string& file,
     r.finish();
   }
 
+  {  // Memory budget, before anything is allocated. The DEM must fit whole; the FEM study
+     // stops before a level that would not fit (as for fem.max_dofs), but its first must fit.
+    const double budget = static_cast<double>(s.max_memory_mib);
+    const double particles = estimated_particles(s);
+    const double dem_mib = MemoryModel::dem_mib(particles);
+    if (dem_mib > budget)
+      ctx.fail("max_memory_mib", "the DEM would need about " + fmt(dem_mib) + " MiB (about " +
+                                     fmt(particles) + " particles), more than the budget " +
+                                     std::to_string(s.max_memory_mib) +
+                                     " MiB (raise the budget or dem.spacing)");
+    const double per_dof = MemoryModel::per_dof_kib(s.fem.degree, s.fem.solver) / 1024.0;
+    const double fit = (budget - MemoryModel::base_mib) / per_dof;
+    const double first = FemSettings::dofs_at(s.geometry, s.fem.degree, s.fem.first_level);
+    if (s.compare.run_fem && first > fit)
+      ctx.fail("max_memory_mib",
+               "the first FEM level would need about " + fmt(MemoryModel::fem_mib(s.fem, first)) +
+                   " MiB (" + fmt(first) + " DOFs), more than the budget " +
+                   std::to_string(s.max_memory_mib) + " MiB (raise it or lower fem.first_level)");
+    s.fem.memory_max_dofs = static_cast<long>(std::clamp(fit, 1.0, 1e15));
+  }
   root.finish();
   return s;
 }

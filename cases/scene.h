@@ -5,6 +5,7 @@
 // SI units throughout: metres, newtons, pascals, kilograms, seconds.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <map>
 #include <optional>
@@ -87,6 +88,10 @@ struct FemSettings {
   std::string solver = "cholmod";  // serial direct solver: cholmod or umfpack
   std::vector<std::string> converge_on{"uy_max_mm"};  // metrics whose error decides the stop
   long max_dofs = 4000000;  // budget: no level beyond it is solved (refused if the first is)
+  long memory_max_dofs = 0;  // derived at load: the most DOFs Scene::max_memory_mib allows
+  long dof_budget() const {
+    return memory_max_dofs > 0 ? std::min(max_dofs, memory_max_dofs) : max_dofs;
+  }
   // DOFs of uniform level `level` (the base mesh has about square cells, one across the
   // shorter side of `g`).
   static double dofs_at(const struct Geometry& g, int degree, int level);
@@ -141,12 +146,36 @@ struct Scene {
   std::optional<PaperReference> paper;
   std::vector<Gate> gates;
   CompareSettings compare;
+  long max_memory_mib = 0;  // budget for the peak resident memory of one run [MiB]
 
   SupportKind support(Edge e) const { return supports[static_cast<int>(e)]; }
   const EdgeLoad& load(Edge e) const { return loads[static_cast<int>(e)]; }
   // Sum of all edge loads [N].
   Vec2 total_load() const;
 };
+
+// Memory model of one run (peak resident set of the process, MiB): the process itself (deal.II,
+// VTK, MPI libraries) plus a cost per DEM particle and per FEM DOF. The constants were measured
+// with getrusage on the fixed beam (DEM 19k-308k particles, static and explicit: 3.7-4.4 KiB per
+// particle; FEM 50k-445k DOFs, CHOLMOD: 1.8, 2.2, 2.7, 3.5 KiB per DOF for p = 1..4, UMFPACK
+// about 1.8 times that) and rounded up; tests/test_robust.cc checks that the model bounds the
+// measured peak. The DEM and the FEM run one after the other, so a run needs the larger.
+struct MemoryModel {
+  static constexpr double base_mib = 256.0;
+  static constexpr double per_particle_kib = 5.0;
+  static double per_dof_kib(int degree, const std::string& solver) {
+    return (1.5 + 0.6 * degree) * (solver == "umfpack" ? 2.0 : 1.0);
+  }
+  static double dem_mib(double particles) { return base_mib + per_particle_kib * particles / 1024.0; }
+  static double fem_mib(const FemSettings& f, double dofs) {
+    return base_mib + per_dof_kib(f.degree, f.solver) * dofs / 1024.0;
+  }
+  // Default budget: 80 % of this machine's physical memory.
+  static long default_budget_mib();
+};
+
+// About how many particles the scene's packing makes (the budgets use it before any exists).
+double estimated_particles(const Scene& s);
 
 // One "--set key=value" override. The value is TOML (3, 0.5, "text", [1, 2]); a bare word that
 // is not valid TOML is taken as a string, so `--set dem.packing=hexagonal` works unquoted.

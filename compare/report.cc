@@ -166,6 +166,7 @@ nlohmann::json fem_study_json(const Scene& s, const fem::Study& st) {
           {"reached_tolerance", st.reached_tolerance},
           {"budget_reached", st.budget_reached},
           {"max_dofs", s.fem.max_dofs},
+          {"memory_max_dofs", s.fem.memory_max_dofs},
           {"tolerance", s.fem.tolerance},
           {"levels", levels}};
 }

@@ -49,7 +49,7 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
     }
     if (solver.level() >= s.fem.refinements) break;
     // The next uniform level has about four times the DOFs; stop before the budget.
-    if (4.0 * static_cast<double>(dofs.back()) > static_cast<double>(s.fem.max_dofs)) {
+    if (4.0 * static_cast<double>(dofs.back()) > static_cast<double>(s.fem.dof_budget())) {
       st.budget_reached = true;
       break;
     }

@@ -140,6 +140,8 @@ TEST(Cli, BadInvocationsAreOneLineExit2) {
       {"run " + fb + " --set dem.packing=voronoi", "dem.packing"},
       {"run " + fb + " --set material.poisson=nan", "material.poisson: must be a finite number"},
       {"run " + fb + " --set dem.spacing=1e-5", "dem.max_particles"},
+      {"run " + fb + " --set dem.spacing=0.004 --set max_memory_mib=1000",
+       "max_memory_mib: the DEM would need about"},
       {"calibrate " + fb, "calibrate needs two or more lambdas"},
       {"calibrate " + fb + " --lambdas 1.0", "give two or more values"},
       {"verify --cases /nonexistent", "not a folder of scene files"},

@@ -8,9 +8,13 @@
 #include <map>
 #include <algorithm>
 #include <nlohmann/json.hpp>
+#include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <thread>
+
+#include "cases/scene.h"
 
 namespace fs = std::filesystem;
 
@@ -97,6 +101,40 @@ void expect_same(const CaseRun& a, const CaseRun& b, const std::string& what) {
 
 class EveryShippedCase : public ::testing::TestWithParam<std::string> {};
 
+// One bbm run and its peak resident memory as the kernel counted it (wait4's ru_maxrss, KiB).
+struct Peak {
+  int code = -1;
+  double mib = 0.0;
+};
+Peak peak_of(std::vector<std::string> args) {
+  args.insert(args.begin(), BBM_CLI);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  Peak p;
+  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), environ) == 0) {
+    int status = 0;
+    rusage ru{};
+    if (::wait4(pid, &status, 0, &ru) == pid && WIFEXITED(status)) {
+      p.code = WEXITSTATUS(status);
+      p.mib = static_cast<double>(ru.ru_maxrss) / 1024.0;
+    }
+  }
+  posix_spawn_file_actions_destroy(&fa);
+  return p;
+}
+
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kAsan = true;  // shadow memory and quarantine: the RSS is not the program's
+#else
+constexpr bool kAsan = false;
+#endif
+
 }  // namespace
 
 // Every shipped case, run twice on one thread and once on two: results.json identical in every
@@ -153,4 +191,83 @@ TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
     const std::string text((std::istreambuf_iterator<char>(in)), {});
     EXPECT_NE(text.rfind("</VTKFile>"), std::string::npos) << e.path();
   }
+}
+
+// The memory model (cases/scene.h) bounds the peak resident memory the kernel measures, for
+// the DEM (static and explicit) and the FEM (two degrees), at sizes well above the process
+// base so that the per-particle and per-DOF terms are what is tested. Upper bound: the budget
+// must never let through a run that needs more; and within a factor 2, so that it does not
+// refuse runs that fit easily.
+TEST(Robust, MemoryModelBoundsTheMeasuredPeak) {
+  if (kAsan) GTEST_SKIP() << "AddressSanitizer changes the resident set";
+  const fs::path dir = fs::temp_directory_path() / ("bbm_mem_" + std::to_string(::getpid()));
+  const std::string fb = BBM_SOURCE_DIR "/cases/fixed_beam.toml";
+  struct Run {
+    const char* what;
+    std::vector<std::string> sets;
+    bool fem;
+  };
+  const Run runs[] = {
+      {"DEM static, 77k particles", {"dem.spacing=0.0125"}, false},
+      {"DEM explicit, 77k particles", {"dem.spacing=0.0125", "dem.solver=explicit",
+                                       "dem.max_steps=300"}, false},
+      {"FEM Q2, level 6", {"fem.first_level=6", "fem.refinements=6"}, true},
+      {"FEM Q3, level 5", {"fem.degree=3", "fem.first_level=5", "fem.refinements=5"}, true},
+  };
+  for (const Run& r : runs) {
+    std::vector<std::string> args{"run", fb, "--quiet", "--only", r.fem ? "fem" : "dem",
+                                  "--out", dir.string()};
+    for (const auto& s : r.sets) {
+      args.push_back("--set");
+      args.push_back(s);
+    }
+    const Peak p = peak_of(args);
+    ASSERT_LE(p.code, 1) << r.what;  // 1: the explicit step cap, or a gate
+    std::ifstream in(dir / "results.json");
+    const auto j = nlohmann::json::parse(in)[0];
+    const bbm::Scene sc = bbm::load_scene(fb, [&] {
+      std::vector<bbm::Override> o;
+      for (const auto& s : r.sets) o.push_back(bbm::parse_override(s));
+      return o;
+    }());
+    const double model = r.fem ? bbm::MemoryModel::fem_mib(sc.fem, j["fem"]["dofs"].get<double>())
+                               : bbm::MemoryModel::dem_mib(j["dem"]["particles"].get<double>());
+    EXPECT_LE(p.mib, model) << r.what;
+    EXPECT_GE(p.mib, 0.5 * model) << r.what;
+    std::printf("  %-28s measured %7.1f MiB, model %7.1f MiB\n", r.what, p.mib, model);
+  }
+  fs::remove_all(dir);
+}
+
+// A scene beyond the memory budget is refused before anything is allocated: one line, exit 2,
+// and the refused process never grew beyond what loading a scene takes (the model's process
+// base), while the run would have needed about 3.9 GiB.
+TEST(Robust, OverMemoryBudgetIsRefusedBeforeAllocating) {
+  const Peak p = peak_of({"run", BBM_SOURCE_DIR "/cases/fixed_beam.toml", "--set",
+                          "dem.spacing=0.004", "--set", "max_memory_mib=1000"});
+  EXPECT_EQ(p.code, 2);
+  if (!kAsan) {
+    EXPECT_LT(p.mib, bbm::MemoryModel::base_mib);
+  }
+}
+
+// With a budget that fits the DEM but not the FEM's finest level, the FEM study stops before
+// the level that would not fit (and says so), and the whole run stays within the budget.
+TEST(Robust, MemoryBudgetStopsTheFemStudyBeforeALevelThatWouldNotFit) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_memfem_" + std::to_string(::getpid()));
+  const Peak p = peak_of({"run", BBM_SOURCE_DIR "/cases/fixed_beam.toml", "--quiet", "--set",
+                          "max_memory_mib=300", "--set", "fem.tolerance=1e-9", "--out",
+                          dir.string()});
+  ASSERT_LE(p.code, 1);
+  if (!kAsan) {
+    EXPECT_LE(p.mib, 300.0);
+  }
+  std::ifstream in(dir / "results.json");
+  const auto fem = nlohmann::json::parse(in)[0]["fem"];
+  EXPECT_EQ(fem["budget_reached"], true);
+  EXPECT_EQ(fem["reached_tolerance"], false);
+  // The level it stopped at fits, the next (4 times the DOFs) would not.
+  EXPECT_LE(fem["dofs"].get<long>(), fem["memory_max_dofs"].get<long>());
+  EXPECT_GT(4 * fem["dofs"].get<long>(), fem["memory_max_dofs"].get<long>());
+  fs::remove_all(dir);
 }

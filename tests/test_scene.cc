@@ -162,6 +162,15 @@ static std::vector<Bad> bad_cases() {
        "fem\\.max_dofs: the first FEM level would have about"},
       {"slender body", edit("width", "width = 1.0e7"), {parse_override("dem.spacing=1.0")},
        "max_dofs|max_particles"},
+      {"memory budget below the DEM", kBase, {parse_override("dem.spacing=0.002"),
+                                               parse_override("max_memory_mib=512")},
+       "^--set: max_memory_mib: the DEM would need about .* MiB \\(about .* particles\\), more "
+       "than the budget 512 MiB"},
+      {"memory budget below the first FEM level",
+       kBase + "[fem]\nfirst_level = 7\nrefinements = 7\n", {parse_override("max_memory_mib=300")},
+       "max_memory_mib: the first FEM level would need about .* MiB"},
+      {"memory budget out of range", kBase, {parse_override("max_memory_mib=10")},
+       "^--set: max_memory_mib: must be"},
   };
 }
 
