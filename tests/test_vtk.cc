@@ -10,8 +10,10 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "dem/run.h"
+#include "dem/vtk_output.h"
 
 #include "test_util.h"
 
@@ -122,4 +124,24 @@ TEST(Vtk, FemFieldReadsBack) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 1);
+}
+
+// A non-finite value never reaches a VTK file: the writer refuses (SolverError, naming the
+// file) and leaves neither the file nor its temporary behind. Poisoned by hand: a solver that
+// produced a NaN would have stopped earlier, so this is the last line of defence.
+TEST(Vtk, NonFiniteValuesAreNeverWritten) {
+  const fs::path dir = fresh_dir("bbm_vtk_nan_");
+  const Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  const DemRun run = run_dem(s, 0.715, DemRunOptions{});
+  const std::string path = (dir / "poisoned.vtp").string();
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
+                     std::numeric_limits<double>::infinity()}) {
+    Result r = run.result;
+    r.u[3 * (r.particles / 2) + 1] = bad;
+    EXPECT_THROW(write_vtp(path, run.model, r, Eigen::VectorXd::Zero(r.u.size())), SolverError);
+    Result q = run.result;
+    q.bonds.N[3] = bad;
+    EXPECT_THROW(write_vtp(path, run.model, q, Eigen::VectorXd::Zero(q.u.size())), SolverError);
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
 }
