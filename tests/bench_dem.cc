@@ -85,6 +85,7 @@ void BM_ExplicitStep(benchmark::State& st) {
   o.residual_tol = 0;
   o.max_steps = 100;
   o.check_every = 100;
+  o.threads = threads;  // the vector updates too, as run_explicit does (not only the kernel)
   for (auto _ : st) {
     Eigen::VectorXd u, v;
     integrate(sys, o, u, v);
