@@ -206,3 +206,29 @@ TEST(Cli, SeriesIsGatedAtTheFirstLambdaOnly) {
   }
   fs::remove_all(dir);
 }
+
+// verify on a folder where one scene of two is bad: every scene is loaded before anything is
+// solved, so the bad one is named in one line (file:line, key, reason), exit 2, and the output
+// folder gets nothing (no report of the good scene that would pass for a complete result).
+TEST(Cli, VerifyWithOneBadSceneWritesNothing) {
+  const fs::path dir = fs::temp_directory_path() / ("bbm_vbad_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir / "cases");
+  fs::copy_file(kCases + "/axial_mesh1.toml", dir / "cases" / "a_good.toml");
+  {
+    std::ifstream in(kCases + "/cantilever.toml");
+    std::string text((std::istreambuf_iterator<char>(in)), {});
+    const auto at = text.find("young = 30e9");
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, 12, "young = -1.0");
+    std::ofstream(dir / "cases" / "z_bad.toml") << text;
+  }
+  const Outcome r =
+      bbm("verify --quiet --cases " + (dir / "cases").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(r.code, 2) << r.err;
+  EXPECT_EQ(lines(r.err), 1) << r.err;
+  EXPECT_NE(r.err.find("z_bad.toml:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("material.young: must be > 0"), std::string::npos) << r.err;
+  EXPECT_TRUE(!fs::exists(dir / "out") || fs::is_empty(dir / "out"));
+  fs::remove_all(dir);
+}
