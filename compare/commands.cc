@@ -109,6 +109,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   const bool root = fem::MpiSession::rank() == 0;  // under mpirun only rank 0 talks and writes
   const bool quiet = o.quiet || !root;
   if (!o.out_dir.empty()) ensure_dir(o.out_dir);
+  if (!o.json.empty() && root) ensure_writable_file("--json", o.json);
   nlohmann::json all = nlohmann::json::array();
   std::string csv = csv_header();
   std::vector<std::string> failures;
@@ -194,6 +195,7 @@ int cmd_calibrate(const CalibrateOptions& o, std::ostream& out) {
   if (lambdas.size() < 2)
     throw InputError(s.file, "dem.lambda", "calibrate needs two or more lambdas (or --lambdas)");
   axial_reference_displacement(s);  // the scene must be an axial column
+  if (!o.json.empty()) ensure_writable_file("--json", o.json);
   const dem::Calibration c = dem::calibrate(s, lambdas);
   if (!o.quiet) {
     out << s.name << " (" << packing_name(s.dem.packing) << ", spacing " << s.dem.spacing

@@ -17,21 +17,37 @@ namespace bbm::compare {
 
 namespace fs = std::filesystem;
 
+namespace {
+// Probe by creating a file, not by permission bits: root, ACLs and read-only mounts all decide
+// differently, and the user should hear before the solve, not after it. Returns the reason a
+// file cannot be created in `dir`, or an empty string.
+std::string cannot_create_in(const std::string& dir) {
+  std::string probe = (fs::path(dir) / ".bbm_probe_XXXXXX").string();
+  const int fd = ::mkstemp(probe.data());
+  if (fd < 0) return std::strerror(errno);
+  ::close(fd);
+  std::remove(probe.c_str());
+  return "";
+}
+}  // namespace
+
 void ensure_dir(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
     throw InputError("--out", dir, "cannot create the output folder (" + ec.message() + ")");
-  // Probe by creating a file, not by permission bits: root, ACLs and read-only mounts all
-  // decide differently, and the user should hear before the solve, not after it.
-  std::string probe = (fs::path(dir) / ".bbm_probe_XXXXXX").string();
-  const int fd = ::mkstemp(probe.data());
-  if (fd < 0)
-    throw InputError("--out", dir,
-                     std::string("the output folder is not writable (") + std::strerror(errno) +
-                         ")");
-  ::close(fd);
-  std::remove(probe.c_str());
+  if (const std::string why = cannot_create_in(dir); !why.empty())
+    throw InputError("--out", dir, "the output folder is not writable (" + why + ")");
+}
+
+void ensure_writable_file(const std::string& option, const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw InputError(option, path, "is a folder, not a file");
+  const fs::path parent = fs::path(path).has_parent_path() ? fs::path(path).parent_path() : ".";
+  if (!fs::is_directory(parent, ec))
+    throw InputError(option, path, "its folder " + parent.string() + " does not exist");
+  if (const std::string why = cannot_create_in(parent.string()); !why.empty())
+    throw InputError(option, path, "its folder is not writable (" + why + ")");
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {

@@ -16,8 +16,13 @@ namespace bbm::compare {
 // reader never sees a half-written file. Throws InputError naming the path if it cannot.
 void write_file_atomic(const std::string& path, const std::string& content);
 
-// Create `dir` (and parents) or throw InputError("--out", dir, reason).
+// Create `dir` (and parents) or throw InputError("--out", dir, reason); also refuses a folder
+// that cannot be written to.
 void ensure_dir(const std::string& dir);
+
+// Check, before any solve, that `path` can be written as a file by write_file_atomic: not a
+// folder, its folder exists and is writable. Throws InputError(option, path, reason).
+void ensure_writable_file(const std::string& option, const std::string& path);
 
 // Replace non-finite numbers by null so no NaN or Inf ever reaches a JSON file; callers check
 // for them first and fail loudly, this is the last guard.

@@ -144,6 +144,12 @@ TEST(Cli, BadInvocationsAreOneLineExit2) {
        "max_memory_mib: the DEM would need about"},
       {"calibrate " + fb, "calibrate needs two or more lambdas"},
       {"calibrate " + fb + " --lambdas 1.0", "give two or more values"},
+      {"run " + fb + " --only dem --json " + dir.string(),
+       "--json: " + dir.string() + ": is a folder"},
+      {"run " + fb + " --only dem --json /nonexistent/r.json",
+       "its folder /nonexistent does not exist"},
+      {"calibrate " + kCases + "/axial_mesh1.toml --lambdas 1,0.5 --json /proc/c.json",
+       "--json: /proc/c.json: its folder is not writable"},
       {"verify --cases /nonexistent", "not a folder of scene files"},
       {"verify --cases " + (dir / "a_folder").string(), "holds no *.toml scene"},
   };
