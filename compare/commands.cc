@@ -71,6 +71,14 @@ std::string gate_failure(const CaseComparison& c, const GateResult& g) {
   return m.str();
 }
 
+// Why the FEM study stopped short of fem.tolerance, for the one-line summaries.
+std::string tolerance_note(const fem::Study& st) {
+  if (st.reached_tolerance) return "";
+  return st.budget_reached ? " (fem.tolerance not reached: stopped by the budget, fem.max_dofs "
+                             "or max_memory_mib)"
+                           : " (fem.tolerance not reached by fem.refinements)";
+}
+
 void print_case(const CaseComparison& c, std::ostream& out) {
   const auto& r = c.dem.result;
   out << c.scene.name << ": DEM " << packing_name(c.scene.dem.packing) << " spacing "
@@ -81,7 +89,7 @@ void print_case(const CaseComparison& c, std::ostream& out) {
         << c.fem.levels.size() << " levels, " << c.fem.finest.solver
         << (c.fem.finest.ranks > 1 ? ", " + std::to_string(c.fem.finest.ranks) + " ranks" : "")
         << "), " << fixed(c.fem.wall_s * 1e3, 1) << " ms"
-        << (c.fem.reached_tolerance ? "" : " (fem.tolerance not reached)");
+        << tolerance_note(c.fem);
   out << "\n";
   if (c.dem.explicit_details) {
     const auto& e = *c.dem.explicit_details;
@@ -124,7 +132,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
       out << s.name << ": FEM Q" << s.fem.degree << ", " << st.levels.size() << " level(s), "
           << st.finest.dofs << " DOFs (" << st.finest.solver << "), "
           << fixed(st.wall_s * 1e3, 1) << " ms"
-          << (st.reached_tolerance ? "" : " (fem.tolerance not reached)") << "\n";
+          << tolerance_note(st) << "\n";
       for (const auto& [k, m] : st.metrics)
         out << "  " << std::left << std::setw(18) << k << std::right << std::setw(12)
             << fixed(m.value, 4) << "  "
@@ -265,7 +273,8 @@ int cmd_verify(const VerifyOptions& o, std::ostream& out) {
              << c.lambda << ", " << c.dem.result.particles << " particles, "
              << c.dem.result.bond_count << " bonds, DEM " << fixed(c.dem.result.wall_s * 1e3, 1)
              << " ms; FEM Q" << s.fem.degree << " " << c.fem.finest.dofs << " DOFs, "
-             << c.fem.levels.size() << " levels, " << fixed(c.fem.wall_s * 1e3, 1) << " ms.\n\n"
+             << c.fem.levels.size() << " levels, " << fixed(c.fem.wall_s * 1e3, 1) << " ms"
+             << tolerance_note(c.fem) << ".\n\n"
              << table3_md(c) << "\n" << reading_md(c) << "\n";
     done.push_back(std::move(c));
   }

@@ -238,3 +238,17 @@ TEST(Cli, VerifyWithOneBadSceneWritesNothing) {
   EXPECT_TRUE(!fs::exists(dir / "out") || fs::is_empty(dir / "out"));
   fs::remove_all(dir);
 }
+
+// A FEM study cut short by a budget says so on the summary line (the user must not take an
+// unconverged reference for a converged one), and tells it apart from running out of levels.
+TEST(Cli, FemStoppedByTheBudgetSaysSo) {
+  const std::string fb = kCases + "/fixed_beam.toml --only fem --set fem.tolerance=1e-9";
+  const Outcome budget = bbm("run " + fb + " --set max_memory_mib=300");
+  EXPECT_LE(budget.code, 1) << budget.err;
+  EXPECT_NE(budget.out.find("fem.tolerance not reached: stopped by the budget"),
+            std::string::npos) << budget.out;
+  const Outcome levels = bbm("run " + fb + " --set fem.refinements=2");
+  EXPECT_LE(levels.code, 1) << levels.err;
+  EXPECT_NE(levels.out.find("fem.tolerance not reached by fem.refinements"), std::string::npos)
+      << levels.out;
+}
