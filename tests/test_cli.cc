@@ -8,9 +8,14 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "test_util.h"
+
 namespace fs = std::filesystem;
 
 namespace {
+
+using bbm::test::fresh_dir;
+using bbm::test::slurp;
 
 struct Outcome {
   int code = -1;
@@ -18,7 +23,7 @@ struct Outcome {
 };
 
 // Run the bbm binary with arguments (a shell-quoted string), capturing stdout and stderr.
-Outcome bbm(const std::string& args, const std::string& prefix = "") {
+Outcome cli(const std::string& args, const std::string& prefix = "") {
   const fs::path dir = fs::temp_directory_path() / ("bbm_cli_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string o = (dir / "out").string(), e = (dir / "err").string();
@@ -26,10 +31,6 @@ Outcome bbm(const std::string& args, const std::string& prefix = "") {
   const int status = std::system(cmd.c_str());
   Outcome r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  auto slurp = [](const std::string& p) {
-    std::ifstream in(p);
-    return std::string(std::istreambuf_iterator<char>(in), {});
-  };
   r.out = slurp(o);
   r.err = slurp(e);
   return r;
@@ -42,35 +43,35 @@ int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), 
 }  // namespace
 
 TEST(Cli, HelpExitsZero) {
-  EXPECT_EQ(bbm("--help").code, 0);
-  EXPECT_EQ(bbm("run --help").code, 0);
+  EXPECT_EQ(cli("--help").code, 0);
+  EXPECT_EQ(cli("run --help").code, 0);
 }
 
 TEST(Cli, MissingSceneFileIsOneLineExit2) {
-  const Outcome r = bbm("run /nonexistent/scene.toml");
+  const Outcome r = cli("run /nonexistent/scene.toml");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("/nonexistent/scene.toml"), std::string::npos) << r.err;
 }
 
 TEST(Cli, BadSetIsOneLineExit2) {
-  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --set material.young=-1");
+  const Outcome r = cli("run " + kCases + "/fixed_beam.toml --set material.young=-1");
   EXPECT_EQ(r.code, 2);
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("material.young"), std::string::npos) << r.err;
-  const Outcome s = bbm("run " + kCases + "/fixed_beam.toml --set nonsense");
+  const Outcome s = cli("run " + kCases + "/fixed_beam.toml --set nonsense");
   EXPECT_EQ(s.code, 2);
   EXPECT_EQ(lines(s.err), 1) << s.err;
 }
 
 TEST(Cli, SpacingThatDoesNotDivideTheBodyIsExit2) {
-  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --set dem.spacing=0.07");
+  const Outcome r = cli("run " + kCases + "/fixed_beam.toml --set dem.spacing=0.07");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("dem.spacing"), std::string::npos) << r.err;
 }
 
 TEST(Cli, BadLambdasIsExit2) {
-  const Outcome r = bbm("calibrate " + kCases + "/axial_mesh1.toml --lambdas 1.0,x");
+  const Outcome r = cli("calibrate " + kCases + "/axial_mesh1.toml --lambdas 1.0,x");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.err.find("--lambdas"), std::string::npos) << r.err;
 }
@@ -81,7 +82,7 @@ TEST(Cli, RunWritesResultsJson) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string json = (dir / "r.json").string();
-  const Outcome r = bbm("run " + kCases + "/fixed_beam.toml --quiet --json " + json);
+  const Outcome r = cli("run " + kCases + "/fixed_beam.toml --quiet --json " + json);
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(json);
   const auto j = nlohmann::json::parse(in);
@@ -103,7 +104,7 @@ TEST(Cli, RunWritesResultsJson) {
 TEST(Cli, CalibrateJsonShapeAndMesh1Law) {
   const fs::path json = fs::temp_directory_path() / ("bbm_cal_" + std::to_string(::getpid()) +
                                                      ".json");
-  const Outcome r = bbm("calibrate " + kCases + "/axial_mesh1.toml --quiet --lambdas " +
+  const Outcome r = cli("calibrate " + kCases + "/axial_mesh1.toml --quiet --lambdas " +
                         "1.0,0.85,0.7,0.5 --json " + json.string());
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(json);
@@ -154,7 +155,7 @@ TEST(Cli, BadInvocationsAreOneLineExit2) {
       {"verify --cases " + (dir / "a_folder").string(), "holds no *.toml scene"},
   };
   for (const auto& [args, needle] : cases) {
-    const Outcome r = bbm(args);
+    const Outcome r = cli(args);
     EXPECT_EQ(r.code, 2) << args << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << args << ": " << r.err;
     EXPECT_NE(r.err.find(needle), std::string::npos) << args << ": " << r.err;
@@ -165,9 +166,7 @@ TEST(Cli, BadInvocationsAreOneLineExit2) {
 // line. Root writes anywhere, so as root the run drops every capability first (setpriv, from
 // util-linux, which every Debian system has): the permission bits then hold for it too.
 TEST(Cli, UnwritableOutputFolderIsOneLineExit2) {
-  const fs::path dir = fs::temp_directory_path() / ("bbm_ro_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = fresh_dir("bbm_ro_");
   fs::permissions(dir, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                            fs::perms::group_exec | fs::perms::others_read |
                            fs::perms::others_exec);
@@ -179,7 +178,7 @@ TEST(Cli, UnwritableOutputFolderIsOneLineExit2) {
   const std::string outs[] = {dir.string(), (dir / "sub").string()};
   for (const std::string& out : outs) {
     const Outcome r =
-        bbm("run " + kCases + "/fixed_beam.toml --quiet --only dem --out " + out, prefix);
+        cli("run " + kCases + "/fixed_beam.toml --quiet --only dem --out " + out, prefix);
     EXPECT_EQ(r.code, 2) << out << ": " << r.err;
     EXPECT_EQ(lines(r.err), 1) << out << ": " << r.err;
     EXPECT_NE(r.err.find(out), std::string::npos) << r.err;
@@ -196,7 +195,7 @@ TEST(Cli, UnwritableOutputFolderIsOneLineExit2) {
 TEST(Cli, SeriesIsGatedAtTheFirstLambdaOnly) {
   const fs::path dir = fs::temp_directory_path() / ("bbm_series_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const Outcome r = bbm("run " + kCases + "/axial_mesh1.toml --quiet --out " + dir.string());
+  const Outcome r = cli("run " + kCases + "/axial_mesh1.toml --quiet --out " + dir.string());
   ASSERT_EQ(r.code, 0) << r.err;
   std::ifstream in(dir / "results.json");
   const auto j = nlohmann::json::parse(in);
@@ -217,20 +216,18 @@ TEST(Cli, SeriesIsGatedAtTheFirstLambdaOnly) {
 // solved, so the bad one is named in one line (file:line, key, reason), exit 2, and the output
 // folder gets nothing (no report of the good scene that would pass for a complete result).
 TEST(Cli, VerifyWithOneBadSceneWritesNothing) {
-  const fs::path dir = fs::temp_directory_path() / ("bbm_vbad_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
+  const fs::path dir = fresh_dir("bbm_vbad_");
   fs::create_directories(dir / "cases");
   fs::copy_file(kCases + "/axial_mesh1.toml", dir / "cases" / "a_good.toml");
   {
-    std::ifstream in(kCases + "/cantilever.toml");
-    std::string text((std::istreambuf_iterator<char>(in)), {});
+    std::string text = slurp(kCases + "/cantilever.toml");
     const auto at = text.find("young = 30e9");
     ASSERT_NE(at, std::string::npos);
     text.replace(at, 12, "young = -1.0");
     std::ofstream(dir / "cases" / "z_bad.toml") << text;
   }
   const Outcome r =
-      bbm("verify --quiet --cases " + (dir / "cases").string() + " --out " + (dir / "out").string());
+      cli("verify --quiet --cases " + (dir / "cases").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(r.code, 2) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   EXPECT_NE(r.err.find("z_bad.toml:"), std::string::npos) << r.err;
@@ -243,11 +240,11 @@ TEST(Cli, VerifyWithOneBadSceneWritesNothing) {
 // unconverged reference for a converged one), and tells it apart from running out of levels.
 TEST(Cli, FemStoppedByTheBudgetSaysSo) {
   const std::string fb = kCases + "/fixed_beam.toml --only fem --set fem.tolerance=1e-9";
-  const Outcome budget = bbm("run " + fb + " --set max_memory_mib=300");
+  const Outcome budget = cli("run " + fb + " --set max_memory_mib=300");
   EXPECT_LE(budget.code, 1) << budget.err;
   EXPECT_NE(budget.out.find("fem.tolerance not reached: stopped by the budget"),
             std::string::npos) << budget.out;
-  const Outcome levels = bbm("run " + fb + " --set fem.refinements=2");
+  const Outcome levels = cli("run " + fb + " --set fem.refinements=2");
   EXPECT_LE(levels.code, 1) << levels.err;
   EXPECT_NE(levels.out.find("fem.tolerance not reached by fem.refinements"), std::string::npos)
       << levels.out;

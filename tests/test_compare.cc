@@ -22,11 +22,7 @@ namespace fs = std::filesystem;
 namespace {
 
 using test::fresh_dir;
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using test::slurp;
 
 std::string cantilever_text() { return slurp(BBM_SOURCE_DIR "/cases/cantilever.toml"); }
 

@@ -15,14 +15,32 @@
 #include <thread>
 
 #include "cases/scene.h"
+#include "test_util.h"
 
 namespace fs = std::filesystem;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), {});
+using bbm::test::fresh_dir;
+using bbm::test::slurp;
+
+// Start the bbm binary with `args`; with `silent`, its stdout and stderr go to /dev/null.
+// Returns the pid, or -1.
+pid_t spawn_bbm(std::vector<std::string> args, bool silent) {
+  args.insert(args.begin(), BBM_CLI);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  if (silent) {
+    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  }
+  pid_t pid = -1;
+  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
 }
 
 // results.json without what must differ between runs: wall times (every key ending in
@@ -106,26 +124,15 @@ struct Peak {
   int code = -1;
   double mib = 0.0;
 };
-Peak peak_of(std::vector<std::string> args) {
-  args.insert(args.begin(), BBM_CLI);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
+Peak peak_of(const std::vector<std::string>& args) {
   Peak p;
-  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), environ) == 0) {
-    int status = 0;
-    rusage ru{};
-    if (::wait4(pid, &status, 0, &ru) == pid && WIFEXITED(status)) {
-      p.code = WEXITSTATUS(status);
-      p.mib = static_cast<double>(ru.ru_maxrss) / 1024.0;
-    }
+  const pid_t pid = spawn_bbm(args, true);
+  int status = 0;
+  rusage ru{};
+  if (pid > 0 && ::wait4(pid, &status, 0, &ru) == pid && WIFEXITED(status)) {
+    p.code = WEXITSTATUS(status);
+    p.mib = static_cast<double>(ru.ru_maxrss) / 1024.0;
   }
-  posix_spawn_file_actions_destroy(&fa);
   return p;
 }
 
@@ -159,18 +166,12 @@ TEST(Robust, ExplicitRunIsBitwiseTheSameOnOneAndTwoThreads) {
 // A run killed midway leaves no results.json and no VTK file under its final name that is not
 // complete: everything is written to a temporary name and renamed.
 TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
-  const fs::path dir = fs::temp_directory_path() / ("bbm_kill_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  const std::string out = dir.string();
-  std::vector<std::string> args{BBM_CLI, "run", BBM_SOURCE_DIR "/cases/fixed_beam_s025.toml",
-                                "--quiet", "--set", "dem.solver=explicit", "--out", out,
-                                "--frame-every", "200"};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, BBM_CLI, nullptr, nullptr, argv.data(), environ), 0);
+  const fs::path dir = fresh_dir("bbm_kill_");
+  const pid_t pid = spawn_bbm({"run", BBM_SOURCE_DIR "/cases/fixed_beam_s025.toml", "--quiet",
+                               "--set", "dem.solver=explicit", "--out", dir.string(),
+                               "--frame-every", "200"},
+                              false);
+  ASSERT_GT(pid, 0);
   // Wait until the first frame is in place, then kill hard.
   for (int k = 0; k < 300; ++k) {
     bool any = false;
@@ -187,8 +188,7 @@ TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
   // Every .vtp under its final name is complete XML (ends with the closing tag).
   for (const auto& e : fs::directory_iterator(dir)) {
     if (e.path().extension() != ".vtp") continue;
-    std::ifstream in(e.path(), std::ios::binary);
-    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    const std::string text = slurp(e.path());
     EXPECT_NE(text.rfind("</VTKFile>"), std::string::npos) << e.path();
   }
 }
