@@ -696,7 +696,13 @@ struct Solver::Impl {
     last_ug.reset();  // the stored solution belongs to the mesh about to change
     last_u.reinit(0);
     last_dh.reset();
-    if (!opt.adaptive || last_indicators.size() == 0) {
+    // Kelly marking refines the top 30 % of the cells, rounded down: on a base mesh of fewer
+    // than four cells (a 2 x 1 block has two) that is no cell at all, and the "next level"
+    // would be the same mesh solved again. Its unchanged values would then read as converged
+    // to round-off. Such a mesh is refined uniformly instead (every cell is in the top 30 %).
+    const double active = parallel ? static_cast<double>(ptria->n_global_active_cells())
+                                   : static_cast<double>(tria->n_active_cells());
+    if (!opt.adaptive || last_indicators.size() == 0 || 0.3 * active < 1.0) {
       mesh().refine_global(1);
     } else if (parallel) {
       parallel::distributed::GridRefinement::refine_and_coarsen_fixed_number(

@@ -69,6 +69,14 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
       }
       if (cache) cache->save(ls);
     }
+    // Convergence is read from the changes between levels; a level on the same mesh as the one
+    // before changes nothing and would read as converged to round-off. Refinement always adds
+    // cells (plane_elasticity.cc, refine), so this is a broken invariant, said as a failure.
+    if (!dofs.empty() && ls.dofs <= dofs.back())
+      throw SolverError("level " + std::to_string(ls.level) + " has " +
+                        std::to_string(ls.dofs) + " DOFs, no more than level " +
+                        std::to_string(levels.back()) +
+                        ": the mesh was not refined, so no convergence can be read from it");
     st.levels.push_back({ls.level, ls.dofs, ls.cells, ls.wall_s, ls.kelly_estimate,
                          ls.iterations, ls.solver, ls.backward_error, ls.refinement_change,
                          ls.condition_estimate});

@@ -149,6 +149,29 @@ TEST(VerdictsCli, AdaptiveRunDeflectionConvergesCornerStressSingular) {
   }
 }
 
+// Kelly-adaptive refinement on a base mesh of two cells (once: the top 30 % of two cells,
+// rounded down, is no cell; the "levels" 1 and 2 were the same 56-DOF mesh solved again, and
+// every value, the clamped corner's sigma_x included, read "converged to round-off"). Each level
+// must have more cells and DOFs than the one before (a 2-cell mesh is refined uniformly into
+// 8), and the corner stress must never be converged.
+TEST(VerdictsCli, AdaptiveRefinementOfATwoCellMeshRefines) {
+  const BbmRun r = bbm_run(kCantilever,
+                           "--only fem --set geometry.width=2 --set geometry.height=1 "
+                           "--set dem.spacing=0.1 --set fem.adaptive=true --set fem.refinements=4");
+  ASSERT_TRUE(r.fem.is_object()) << r.err;
+  const json& levels = r.fem["levels"];
+  ASSERT_GE(levels.size(), 3u) << r.fem;
+  EXPECT_EQ(levels[0]["cells"], 2);
+  EXPECT_EQ(levels[1]["cells"], 8);
+  for (size_t k = 1; k < levels.size(); ++k) {
+    EXPECT_GT(levels[k]["cells"].get<long>(), levels[k - 1]["cells"].get<long>()) << k;
+    EXPECT_GT(levels[k]["dofs"].get<long>(), levels[k - 1]["dofs"].get<long>()) << k;
+  }
+  const std::string st = r.fem["metrics"]["field_sx_max_mpa"]["status"];
+  EXPECT_NE(st, "converged");
+  EXPECT_NE(st, "exact");
+}
+
 // The cantilever with fem.tolerance = 1e-3 (once: stopped at three levels, sigma_x,max
 // 19.70 -> 20.81 -> 22.40 not flagged). Shipped (Q3): the study goes to level 5 because the
 // disc averages must converge too; the global sigma_x maximum is singular at the clamped edge;
