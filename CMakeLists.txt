@@ -90,7 +90,8 @@ add_library(bbm_compare compare/report.cc compare/compare.cc compare/tables.cc
   compare/commands.cc compare/paths.cc compare/fields.cc compare/extremes.cc compare/family.cc
   compare/study.cc compare/study_report.cc compare/transfer.cc
   compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc
-  compare/failure_svg.cc compare/failure_warnings.cc compare/failure_resolution.cc)
+  compare/failure_svg.cc compare/failure_warnings.cc compare/failure_resolution.cc
+  compare/failure_corner.cc compare/failure_solver.cc)
 target_link_libraries(bbm_compare PUBLIC bbm_dem bbm_fem_stack nlohmann_json::nlohmann_json)
 
 add_executable(bbm compare/main.cc)

@@ -92,6 +92,32 @@ struct CornerSeries {
 };
 CornerSeries corner_series(const Scene& s, int degree, int first, int last);
 
+// The same corner in particle size (compare/failure_corner.cc): the 2 x 1 m block clamped on the
+// left, 250 kN/m on top (nu = 0.25, plane stress), mesh 2 at lambda 0.715, the DEM's sigma_xx
+// maximum (the corner particle's window) at each spacing beside the FEM (Q3, Kelly-adaptive to
+// eight steps) asked at the same window and disc.
+struct DemCornerPoint {
+  double spacing = 0;
+  long particles = 0;
+  Location at;                   // the DEM extreme's particle
+  double dem = NAN, fem = NAN;   // window averages [MPa]: the DEM's, the FEM's at the same window
+  double dem_disc = NAN, fem_disc = NAN;  // eq. (10) against the disc average there [MPa]
+  Verdict fem_verdict;           // the FEM's window value's own verdict
+  long fem_dofs = 0;
+  std::string refused;
+};
+struct DemCornerSeries {
+  std::vector<DemCornerPoint> points;
+  double williams = 0;  // 1 - lambda of Williams
+  // Per halving of the spacing, between consecutive points: log2 of the DEM's growth (the
+  // exponent if the regular part were nil); log2 of the change of DEM / FEM (the DEM's exponent
+  // minus the FEM's); and the FEM's exponent from successive differences (the regular part
+  // cancels; NAN for the first two).
+  std::vector<double> dem_value_exponent, ratio_exponent, fem_difference_exponent;
+};
+Scene corner_block(double spacing);
+DemCornerSeries dem_corner_series(const std::vector<double>& spacings);
+
 // The studies' beam: the paper's fixed beam (clamped both ends, 250 kN/m on the top edge,
 // E = 30 GPa, nu = 0.25, plane stress) of width x height, mesh 2 at `spacing`, lambda 0.715.
 Scene study_beam(double width, double height, double spacing);
@@ -121,6 +147,32 @@ std::vector<ResolutionPoint> resolution_points(const std::string& sweep, bool qu
 void solve_resolution_point(ResolutionPoint& p, const std::string& fem_cache_dir);
 // All three sweeps: resolution.json, .csv, .svg and .md (a table per sweep) in `dir`.
 int study_resolution(const std::string& dir, bool quick, std::ostream& out);
+
+// ---- Solver limits (compare/failure_solver.cc) ------------------------------------------------
+// One slenderness of the fixed beam (h = 1 m, 10 rows, mesh 2, lambda 0.715): the static DEM
+// solve's and the FEM's finest level's backward error, refinement change and condition
+// estimate (floor = cond eps); the explicit run at the optimal damping and 0.99 dt_crit against
+// kappa(M^-1 K) and N_opt, made only when N_opt x bonds <= explicit_budget (bond-steps).
+struct SolverLimitPoint {
+  double slenderness = 0;
+  long particles = 0, bonds = 0;
+  double dem_backward_error = NAN, dem_refinement_change = NAN, dem_condition = NAN,
+         dem_floor = NAN;
+  int fem_level = -1;
+  long fem_dofs = 0;
+  double fem_backward_error = NAN, fem_refinement_change = NAN, fem_condition = NAN,
+         fem_floor = NAN, fem_tolerance = NAN;
+  Verdict fem_uy_verdict;  // the FEM's midspan deflection: where round-off stops the study
+  double omega_min = NAN, omega_max = NAN, kappa = NAN, n_opt = NAN;
+  bool explicit_ran = false;
+  long explicit_steps = 0;
+  dem::Outcome explicit_outcome = dem::Outcome::max_steps;
+  std::string explicit_note, refused;
+};
+SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
+                                    const std::string& fem_cache_dir);
+// solver.json, .csv, .svg, .md in `dir`: L/h 2-200 (quick: 2, 6, 24).
+int study_solver(const std::string& dir, bool quick, std::ostream& out);
 
 // ---- Run-time warnings --------------------------------------------------------------------------
 

@@ -6,7 +6,8 @@ stability: per integrator, the outcome of every run on the dt / dt_crit x dampin
 the proven boundary dt = dt_crit drawn over it, and the measured growth per step of the runs
 beyond it beside the amplification radius of the stiffest mode.
 locking: error against DOFs for Q1-Q4 per slenderness; plane-strain error against 0.5 - nu.
-corner: sigma_xx at the clamped-free corner against h; the observed exponent against Williams'.
+corner: sigma_xx at the clamped-free corner against h; the observed exponent against Williams';
+        the DEM's corner extreme against the particle spacing beside the FEM at the same window.
 Usage: failure_charts.py NAME.json NAME.png (also writes NAME.svg beside the PNG).
 """
 import json
@@ -82,7 +83,7 @@ def locking(d, fig):
 
 
 def corner(d, fig):
-    a, b = fig.subplots(1, 2)
+    a, b, c = fig.subplots(1, 3)
     for deg in sorted({r["degree"] for r in d["rows"]}):
         rows = [r for r in d["rows"] if r["degree"] == deg]
         a.loglog([r["h_m"] for r in rows], [r["sx_pa"] * 1e-6 for r in rows], "o-",
@@ -98,6 +99,21 @@ def corner(d, fig):
     b.set_ylabel("observed 1 - lambda")
     a.legend(fontsize=7)
     b.legend(fontsize=7)
+    # The DEM's extreme in particle size beside the FEM at the same window (failure_corner.cc).
+    rows = [r for r in d.get("dem_rows", []) if r["dem_window_mpa"] is not None]
+    if rows:
+        c.loglog([r["spacing_m"] for r in rows], [r["dem_window_mpa"] for r in rows], "o-",
+                 label="DEM (corner particle's window)")
+        f = [r for r in rows if r["fem_window_mpa"] is not None]
+        c.loglog([r["spacing_m"] for r in f], [r["fem_window_mpa"] for r in f], "s--",
+                 label="FEM at the same window (adaptive Q3)")
+        s0, v0 = rows[-1]["spacing_m"], rows[-1]["dem_window_mpa"]
+        xs = [rows[0]["spacing_m"], s0]
+        c.loglog(xs, [v0 * (x / s0) ** (-w) for x in xs], "k:",
+                 label="slope -(1 - lambda) = -%.4f" % w)
+        c.set_xlabel("particle spacing d [m]")
+        c.set_ylabel("sigma_xx at the corner [MPa]")
+        c.legend(fontsize=7)
 
 
 def main(src, dst):

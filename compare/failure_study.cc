@@ -313,6 +313,67 @@ int study_locking(const Files& f, bool quick, std::ostream& out) {
 
 // ---- corner -------------------------------------------------------------------------------------
 
+// The DEM's corner extreme against the particle spacing (failure_corner.cc): rows in the JSON
+// ("dem_rows"), NAME_dem.csv, a table in the Markdown; returns the chart of DEM and FEM.
+SvgPlot dem_corner_section(bool quick, json& j, std::ostringstream& md, const Files& f) {
+  const DemCornerSeries c = dem_corner_series(
+      quick ? std::vector<double>{0.1, 0.05, 0.025}
+            : std::vector<double>{0.1, 0.05, 0.025, 0.0125, 0.00625});
+  std::ostringstream csv;
+  csv << "spacing_m,particles,x,y,dem_window_mpa,fem_window_mpa,fem_status,dem_over_fem,"
+         "dem_disc_mpa,fem_disc_mpa,fem_dofs,dem_value_exponent,ratio_exponent,"
+         "fem_difference_exponent,refused\n";
+  md << "\n**The DEM's extreme in particle size.** The same block, mesh 2, lambda 0.715: the "
+        "DEM's sigma_xx maximum (the corner particle's window) against the spacing d, beside "
+        "the FEM (Q3, Kelly-adaptive, 8 steps) averaged over the same window. Both grow without "
+        "bound; what is asked is whether at the same rate. Per halving of d: the DEM's growth "
+        "as an exponent (log2 of the ratio of successive values; it equals 1 - lambda only once "
+        "the regular part is negligible), the change of DEM/FEM (the DEM's exponent minus the "
+        "FEM's), and the FEM's exponent from successive differences (regular part cancelled).\n\n"
+        "| d [m] | particles | DEM [MPa] | FEM same window [MPa] (status) | DEM/FEM | DEM "
+        "exponent | DEM - FEM exponent | FEM exponent (differences) |\n"
+        "|---|---|---|---|---|---|---|---|\n";
+  SvgPlot pd;
+  pd.title = "DEM corner window vs FEM at the same window";
+  pd.xlabel = "particle spacing d [m]";
+  pd.ylabel = "sigma_xx [MPa]";
+  SvgSeries sd, sf;
+  sd.label = "DEM";
+  sf.label = "FEM at the DEM's window";
+  for (size_t k = 0; k < c.points.size(); ++k) {
+    const DemCornerPoint& p = c.points[k];
+    const double ve = k ? c.dem_value_exponent[k - 1] : NAN;
+    const double re = k ? c.ratio_exponent[k - 1] : NAN;
+    const double fe = k ? c.fem_difference_exponent[k - 1] : NAN;
+    const std::string st = status_name(p.fem_verdict.status);
+    csv << p.spacing << "," << p.particles << "," << p.at.x << "," << p.at.y << "," << p.dem
+        << "," << p.fem << "," << st << "," << p.dem / p.fem << "," << p.dem_disc << ","
+        << p.fem_disc << "," << p.fem_dofs << "," << ve << "," << re << "," << fe << ",\""
+        << p.refused << "\"\n";
+    j["dem_rows"].push_back(
+        {{"spacing_m", p.spacing}, {"particles", p.particles}, {"x", finite_or_null(p.at.x)},
+         {"y", finite_or_null(p.at.y)}, {"dem_window_mpa", finite_or_null(p.dem)},
+         {"fem_window_mpa", finite_or_null(p.fem)}, {"fem_status", st},
+         {"fem_reason", p.fem_verdict.reason}, {"dem_disc_mpa", finite_or_null(p.dem_disc)},
+         {"fem_disc_mpa", finite_or_null(p.fem_disc)}, {"fem_dofs", p.fem_dofs},
+         {"dem_value_exponent", finite_or_null(ve)}, {"ratio_exponent", finite_or_null(re)},
+         {"fem_difference_exponent", finite_or_null(fe)}, {"refused", p.refused}});
+    const auto cell = [](double v, int prec) { return std::isfinite(v) ? fmt(v, prec) : "-"; };
+    md << "| " << fmt(p.spacing) << " | " << p.particles << " | " << cell(p.dem, 4) << " | "
+       << cell(p.fem, 4) << " (" << st << ") | " << cell(p.dem / p.fem, 4) << " | "
+       << cell(ve, 3) << " | " << cell(re, 3) << " | " << cell(fe, 3) << " |\n";
+    if (std::isfinite(p.dem)) sd.x.push_back(p.spacing), sd.y.push_back(p.dem);
+    if (std::isfinite(p.fem)) sf.x.push_back(p.spacing), sf.y.push_back(p.fem);
+  }
+  md << "\nWilliams: 1 - lambda = " << fmt(c.williams, 4)
+     << ". The FEM's window values are the finest adaptive level's, with its own verdict: a "
+        "window at a singular corner is integrable but the study cannot bound it there, so it "
+        "is undetermined, never converged.\n";
+  pd.series = {sd, sf};
+  write_file_atomic(f.dir + "/" + f.name + "_dem.csv", csv.str());
+  return pd;
+}
+
 int study_corner(const Files& f, bool quick, std::ostream& out) {
   Scene s = study_beam(2.0, 1.0, 0.1);
   s.supports[static_cast<int>(Edge::right)] = SupportKind::none;
@@ -363,7 +424,8 @@ int study_corner(const Files& f, bool quick, std::ostream& out) {
   w.x = {pe.series.front().x.front(), pe.series.front().x.back()};
   w.y = {1 - williams_exponent(0.25, false), 1 - williams_exponent(0.25, false)};
   pe.series.push_back(w);
-  write_all(f, j, csv.str(), svg_plots({pv, pe}), md.str(), out);
+  SvgPlot pd = dem_corner_section(quick, j, md, f);
+  write_all(f, j, csv.str(), svg_plots({pv, pe, pd}), md.str(), out);
   out << md.str();
   return 0;
 }
@@ -387,7 +449,8 @@ Scene study_beam(double width, double height, double spacing) {
 }
 
 const std::vector<std::string>& failure_study_names() {
-  static const std::vector<std::string> names = {"stability", "locking", "corner", "resolution"};
+  static const std::vector<std::string> names = {"stability", "locking", "corner", "resolution",
+                                                  "solver"};
   return names;
 }
 
@@ -411,6 +474,7 @@ int run_failure_study(const std::string& name, const std::string& out_dir, bool 
     if (n == "locking") study_locking(f, quick, out);
     if (n == "corner") study_corner(f, quick, out);
     if (n == "resolution") study_resolution(out_dir, quick, out);
+    if (n == "solver") study_solver(out_dir, quick, out);
   }
   return 0;
 }

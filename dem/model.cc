@@ -490,8 +490,8 @@ Eigen::VectorXd solve_static_tied(const Model& m) {
 
 }  // namespace
 
-Eigen::VectorXd solve_static(const Model& m) {
-  if (!m.ties.empty()) return solve_static_tied(m);
+Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info, bool estimate_condition) {
+  if (!m.ties.empty()) return solve_static_tied(m);  // info stays NAN: not measured with ties
   const int n = m.dofs();
   std::vector<int> reduced(n, -1);
   int nf = 0;
@@ -523,6 +523,25 @@ Eigen::VectorXd solve_static(const Model& m) {
   const double xn = x.lpNorm<Eigen::Infinity>();
   const double denom = (nf ? row_abs.maxCoeff() : 0.0) * xn + rhs.lpNorm<Eigen::Infinity>();
   const double eta = denom > 0 ? r.lpNorm<Eigen::Infinity>() / denom : 0.0;
+  if (info) {
+    info->backward_error = eta;
+    info->refinement_change = xn > 0 ? dx.lpNorm<Eigen::Infinity>() / xn : 0.0;
+    if (estimate_condition && nf > 0) {
+      // Inverse iteration from a fixed start (reproducible): the Rayleigh quotient of K^-1
+      // tends to 1 / lambda_min from below.
+      Eigen::VectorXd v = Eigen::VectorXd::Ones(nf).normalized(), w;
+      double inv_min = 0;
+      for (int it = 0; it < 40; ++it) {
+        w = llt.solve(v);
+        const double q = v.dot(w);
+        const bool settled = std::abs(q - inv_min) <= 1e-6 * q;
+        inv_min = q;
+        v = w.normalized();
+        if (settled) break;
+      }
+      info->condition_estimate = row_abs.maxCoeff() * inv_min;
+    }
+  }
   if (!x.allFinite() || !(eta <= 1e-10)) {
     std::ostringstream s;
     s << "static solve (" << spd_factor_name() << "): backward error |f - K x| / (|K| |x| + |f|) = "

@@ -121,7 +121,17 @@ struct Result {
 
 // Static equilibrium K u = f with supports eliminated (CHOLMOD supernodal LL^T, dem/spd_factor.h); with ties, of
 // T^T K T x = T^T f, u = T x, where T maps the free DOFs to all (a slave is c times its master).
-Eigen::VectorXd solve_static(const Model& m);
+// What the solve leaves to judge it by (the solver-limits study, compare/failure_solver.cc):
+// the normwise backward error eta = |f - K x| / (|K| |x| + |f|) (infinity norms) after the
+// refinement step, the relative change |dx| / |x| that step made (the forward error of the first
+// solve, to first order), and, when asked, an estimate of cond(K) in the 2-norm: the Gershgorin
+// bound on lambda_max over lambda_min from inverse iteration with the factor (from above, so the
+// estimate is low by at most that iteration's error).
+struct StaticSolveInfo {
+  double backward_error = NAN, refinement_change = NAN, condition_estimate = NAN;
+};
+Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info = nullptr,
+                             bool estimate_condition = false);
 
 // Bond forces, stresses, breakage flags, particle stresses and metrics of a displacement field.
 Result post_process(const Model& m, const Eigen::VectorXd& u);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <filesystem>
 #include <sys/wait.h>
 
@@ -41,6 +42,59 @@ TEST(Failure, ClampedCornerStressExponentWithinTenPercentOfWilliams) {
   EXPECT_NEAR(c.exponent.back(), c.williams, 0.1 * c.williams);
   // The stress grows without bound: every halving raises it.
   for (size_t k = 1; k < c.sx.size(); ++k) EXPECT_GT(c.sx[k], c.sx[k - 1]);
+}
+
+// The same corner in particle size. A window of side d at the corner averages K r^(lambda - 1)
+// to K' d^(lambda - 1) + (regular part), so the DEM's corner extreme cannot converge as the
+// particles shrink; if the lattice carries the continuum's corner field it grows at the
+// continuum's rate, so DEM / FEM at the same window tends to a constant: log2 of its change per
+// halving (the DEM's exponent minus the FEM's) within 10 % of Williams' 1 - lambda (the issue's
+// tolerance for the corner exponent), at d = 0.025, 0.0125, 0.00625 m (6.5k to 51k particles;
+// from 0.1 m the ratio still climbs, 1.08 -> 1.17 -> 1.21). The FEM (adaptive Q3, its corner
+// cells finer than the windows) must itself grow at Williams' rate there: its exponent from
+// successive differences within the same 10 %. Every window value at the corner is
+// undetermined on the FEM side (integrable, not bounded by the study), never converged.
+TEST(Failure, DemCornerExtremeGrowsAtTheContinuumsRate) {
+  const DemCornerSeries c = dem_corner_series({0.025, 0.0125, 0.00625});
+  ASSERT_EQ(c.points.size(), 3u);
+  const double w = 1.0 - williams_exponent(0.25, false);
+  for (const DemCornerPoint& p : c.points) {
+    ASSERT_TRUE(p.refused.empty()) << p.refused;
+    EXPECT_EQ(p.at.x, 0.0);  // the extreme sits at the clamped-free corner particle
+    EXPECT_EQ(p.at.y, 1.0);
+    EXPECT_NE(p.fem_verdict.status, Status::converged) << p.spacing;
+    EXPECT_NE(p.fem_verdict.status, Status::exact) << p.spacing;
+  }
+  for (size_t k = 1; k < c.points.size(); ++k) {
+    EXPECT_GT(c.points[k].dem, c.points[k - 1].dem);  // no convergence: every halving raises it
+    EXPECT_LE(std::abs(c.ratio_exponent[k - 1]), 0.1 * w) << k;
+  }
+  EXPECT_NEAR(c.fem_difference_exponent.back(), w, 0.1 * w);
+}
+
+// Solver limits. A backward-stable direct solve leaves a forward error of at most kappa times
+// its backward error, and Cholesky's backward error is a few eps: so the change one step of
+// iterative refinement makes (the first solve's forward error, to first order) stays below
+// 10 kappa eps, for the DEM's static solve and the FEM's finest level alike, while the refined
+// backward error stays at round-off (the solves refuse above 1e-10). The explicit run at the
+// optimal damping takes at most 1.5 N_opt steps (the heavy-ball prediction from the spectrum;
+// the 1.5 as in StepsAtTheOptimalDampingWithinOneAndAHalfTimesTheSpectralEstimate), N_opt
+// itself growing as sqrt(kappa): from L/h = 2 to 6 kappa(M^-1 K) grows about 26-fold.
+TEST(FailureSolver, RefinementChangeBelowTheRoundOffFloorAndStepsFollowTheSpectrum) {
+  const double eps = std::numeric_limits<double>::epsilon();
+  std::vector<SolverLimitPoint> pts;
+  for (double lh : {2.0, 6.0}) pts.push_back(solver_limit_point(lh, 1e8, ""));
+  for (const SolverLimitPoint& p : pts) {
+    ASSERT_TRUE(p.refused.empty()) << p.refused;
+    EXPECT_LE(p.dem_backward_error, 1e-14) << p.slenderness;
+    EXPECT_LE(p.dem_refinement_change, 10 * p.dem_condition * eps) << p.slenderness;
+    EXPECT_LE(p.fem_backward_error, 1e-14) << p.slenderness;
+    EXPECT_LE(p.fem_refinement_change, 10 * p.fem_condition * eps) << p.slenderness;
+    ASSERT_TRUE(p.explicit_ran) << p.explicit_note;
+    EXPECT_EQ(p.explicit_outcome, bbm::dem::Outcome::converged) << p.explicit_note;
+    EXPECT_LE(p.explicit_steps, 1.5 * p.n_opt) << p.slenderness;
+  }
+  EXPECT_GT(pts[1].kappa, 10 * pts[0].kappa);  // the bound is held over a 26-fold kappa
 }
 
 // `bbm study --failure NAME --quick` writes its files; an unknown study is bad input (exit 2,
