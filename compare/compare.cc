@@ -330,8 +330,14 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     c.dem_metrics["m_end_knm"] = std::abs(dem_section(m, r, pr.cut_end - sh, pr.yc).M) * 1e-3;
   }
   for (const auto& [k, v] : c.dem_metrics) {
-    Verdict vd = unit_of(k) == "_mm" ? c.dem.displacement : c.dem.force;
-    if (vd.status == Status::converged) vd.error_estimate *= 1e3;  // m -> mm
+    const bool disp = unit_of(k) == "_mm";
+    Verdict vd = disp ? c.dem.displacement : c.dem.force;
+    if (vd.status == Status::converged && disp) vd.error_estimate *= 1e3;  // m -> mm
+    if (vd.status == Status::exact) {
+      // A static solve (dem/run.cc): the largest translation's round-off in m, and a relative
+      // round-off for forces and stresses (linear in u, first order).
+      vd.error_estimate = disp ? vd.error_estimate * 1e3 : vd.error_estimate * std::abs(v);
+    }
     c.dem_verdicts[k] = vd;
   }
   c.analytic = analytic_metrics(s);

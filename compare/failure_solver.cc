@@ -5,7 +5,7 @@
 //    step of iterative refinement, the change that step made (to first order the first solve's
 //    forward error), a condition estimate and the round-off floor cond * eps it implies;
 //  * the explicit DEM: steps to a relative residual of 1e-6 at the optimal damping against the
-//    condition number of M^-1 K, kappa = (omega_max / omega_min)^2, beside the heavy-ball
+//    condition number of M^-1 K, kappa = (omega_max / omega_min)^2 (omega_max the solver's bound), beside the heavy-ball
 //    prediction N_opt (dem::optimal_steps, ~ sqrt(kappa) ln(1/tol) / 2). Where N_opt times the
 //    bonds exceeds the budget the run is not made and the point says so (a prediction only).
 #include <cmath>
@@ -75,9 +75,16 @@ SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
   } catch (const Error& e) {
     p.refused = std::string("FEM: ") + e.what();
   }
-  // The explicit run: its spectrum first (Lanczos omega_max), then the run if affordable.
+  // The explicit run as the solver makes it: its own spectrum (omega_max the Collatz-Wielandt
+  // bound, dem/explicit.h; not the Lanczos Ritz value of the stability map, which stops
+  // converging to 1e-10 from L/h = 50 here), the optimal damping, 0.99 of its dt_crit.
   try {
-    const ExplicitCase ec = explicit_case(s);
+    ExplicitCase ec;
+    ec.model = dem::build_model(s, s.dem.lambda());
+    ec.kernel = dem::BondKernel::build(ec.model);
+    ec.spectrum = dem::estimate_spectrum(ec.model, ec.kernel);
+    ec.alpha_opt = dem::default_damping(dem::Integrator::central_difference, ec.spectrum).alpha;
+    ec.beta_ref = 1.0 / ec.spectrum.omega_max;
     p.omega_min = ec.spectrum.omega_min;
     p.omega_max = ec.spectrum.omega_max;
     p.kappa = std::pow(p.omega_max / p.omega_min, 2);
@@ -109,7 +116,7 @@ int study_solver(const std::string& dir, bool quick, std::ostream& out) {
   }
   const std::vector<double> lh = quick ? std::vector<double>{2, 6, 24}
                                        : std::vector<double>{2, 4, 6, 12, 24, 50, 100, 200};
-  const double budget = quick ? 5e7 : 2e9;  // bond-steps: ~0.5 s and ~20 s at 1e8 per second
+  const double budget = quick ? 5e7 : 5e9;  // bond-steps: ~0.5 s and ~45 s at 1.1e8 per second
   json j;
   j["study"] = "solver";
   j["scene"] = "fixed beam, h = 1 m, 10 rows (mesh 2, lambda 0.715), L/h swept; FEM Q3";

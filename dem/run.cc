@@ -70,13 +70,30 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
   if (scene.dem.solver == DemSolver::static_solve) {
     const auto t0 = std::chrono::steady_clock::now();
     run.model = build_model(scene, lambda);
-    const Eigen::VectorXd u = solve_static(run.model);
+    StaticSolveInfo info;
+    const Eigen::VectorXd u = solve_static(run.model, &info);
     run.result = post_process(run.model, u);
     run.backward_error = backward_error(run.model, u);
-    run.displacement = Verdict::exact_value(0.0);
+    run.refinement_change = info.refinement_change;
+    // Exact: the discrete model's answer to round-off. The error bar is that round-off, not 0:
+    // the refinement step's change measures the first solve's forward error (cond(K) times its
+    // backward error, 4e-7 relative at L/h = 200, compare/failure_solver.cc), which bounds the
+    // refined solution's to first order. In m, over the translations; compare.cc scales it per
+    // metric. Solves with ties do not measure it (0, as before: their residual check is 1e-8).
+    double umax = 0;
+    for (int k = 0; k < run.model.dofs(); ++k)
+      if (k % 3 != 2) umax = std::max(umax, std::abs(u[k]));
+    const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
+    run.displacement = Verdict::exact_value(rel * umax);
     run.displacement.reason = "direct solve (CHOLMOD supernodal LL^T), relative residual " +
-                              short_number(run.backward_error);
+                              short_number(run.backward_error) +
+                              (std::isfinite(info.refinement_change)
+                                   ? ", error to round-off: the refinement step changed x by " +
+                                         short_number(info.refinement_change) + " relative"
+                                   : "");
     run.force = run.displacement;
+    run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
+    run.force.reason += " (for forces and stresses error_estimate is that relative change)";
     run.result.wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } else {

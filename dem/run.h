@@ -33,6 +33,9 @@ struct DemRun {
   // bound derived for them); a run stopped short or unstable: not_converged with the reason.
   Verdict displacement, force;
   double backward_error = NAN;
+  // Static: the relative change |dx| / |x| (infinity norms) of the refinement step (model.h,
+  // StaticSolveInfo): the first solve's error to first order, so a bound on the refined one's.
+  double refinement_change = NAN;
   std::string failure;  // a failed explicit run: one line (case, residual, steps, what to do)
   std::vector<std::string> warnings;  // where the DEM is out of its depth (dem/diagnostics.h)
   bool failed() const { return !failure.empty(); }

@@ -47,6 +47,10 @@ Eigen::VectorXd SpdFactor::solve(const Eigen::VectorXd& b) const { return impl_-
 
 Eigen::Index SpdFactor::rows() const { return impl_->llt.rows(); }
 
+double SpdFactor::flops() const { return impl_->llt.cholmod().fl; }
+
+double SpdFactor::factor_nonzeros() const { return impl_->llt.cholmod().lnz; }
+
 const char* spd_factor_name() { return "CHOLMOD supernodal LL^T"; }
 
 }  // namespace bbm::dem

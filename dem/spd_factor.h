@@ -28,6 +28,11 @@ class SpdFactor {
   SpdFactor& operator=(const SpdFactor&) = delete;
   Eigen::VectorXd solve(const Eigen::VectorXd& b) const;
   Eigen::Index rows() const;
+  // CHOLMOD's own count of the factorisation: floating-point operations and nonzeros in L
+  // (cholmod_common fl and lnz), for the growth the static solve can have at all (README,
+  // "Performance": a 2D lattice's factor costs O(N^1.5) flops under any ordering).
+  double flops() const;
+  double factor_nonzeros() const;
 
  private:
   struct Impl;

@@ -8,6 +8,7 @@
 
 #include "dem/explicit.h"
 #include "dem/model.h"
+#include "dem/spd_factor.h"
 #include "test_util.h"
 
 using namespace bbm;
@@ -159,6 +160,31 @@ BENCHMARK(BM_StaticSolveOldNew)
     ->Args({289, 1})
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
+// The factorisation alone with CHOLMOD's own counts (flops, nonzeros of L) per size: the growth
+// the static solve can have at all. Nested dissection, the best ordering known for a 2D grid
+// graph, costs O(N^1.5) flops and O(N log N) fill (George 1973); the counters show what the
+// default ordering reaches on the beam, so a time growth below the flops' is memory-bound work.
+void BM_StaticFactorCounts(benchmark::State& st) {
+  const Model m = beam_cells(static_cast<int>(st.range(0)));
+  std::vector<int> reduced(m.dofs(), -1);
+  int nf = 0;
+  for (int d = 0; d < m.dofs(); ++d)
+    if (!m.held[d]) reduced[d] = nf++;
+  const Eigen::SparseMatrix<double> K = assemble_free_lower(m, reduced, nf);
+  double fl = 0, lnz = 0;
+  for (auto _ : st) {
+    const SpdFactor f(K, "bench");
+    fl = f.flops();
+    lnz = f.factor_nonzeros();
+  }
+  st.counters["particles"] = m.particles.size();
+  st.counters["flops"] = fl;
+  st.counters["lnz"] = lnz;
+  st.counters["flop_rate"] = benchmark::Counter(fl, benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_StaticFactorCounts)->Arg(40)->Arg(80)->Arg(160)->Arg(289)
+    ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
+
 // The spectrum before issue 13: omega_max by Lanczos (Spectra, tolerance 1e-4, matrix-free),
 // omega_min by Lanczos on K^-1 with Eigen's SimplicialLDLT.
 struct OldScaled {
@@ -268,5 +294,23 @@ void BM_ExplicitColumn(benchmark::State& st) {
 }
 BENCHMARK(BM_ExplicitColumn)->Arg(1)->Arg(2)->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(true)->UseRealTime()->Unit(benchmark::kSecond);
+
+// The same column, the whole run_explicit (model, kernel, spectrum, integration, post-processing)
+// stopped at a fixed 3 000 steps, on 1 and 2 threads (Arg), in one process: the parts' times as
+// counters, so the speed-up of a run to 1e-6 (31 740 steps) follows from measured parts.
+void BM_ExplicitColumnFixedSteps(benchmark::State& st) {
+  Scene s = column_224();
+  s.dem.max_steps = 3000;
+  const int threads = static_cast<int>(st.range(0));
+  ExplicitRun r;
+  for (auto _ : st) r = run_explicit(s, 1.0, Integrator::central_difference, threads);
+  st.counters["steps"] = r.stats.steps;
+  st.counters["spectrum_s"] = r.spectrum.wall_s;
+  st.counters["integration_s"] = r.stats.wall_s;
+  st.counters["per_step_ms"] = 1e3 * r.stats.wall_s / r.stats.steps;
+  st.counters["other_s"] = r.result.wall_s - r.spectrum.wall_s - r.stats.wall_s;
+}
+BENCHMARK(BM_ExplicitColumnFixedSteps)->Arg(1)->Arg(2)->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(false)->UseRealTime()->Unit(benchmark::kSecond);
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "cases/scene.h"
 #include "compare/failure.h"
@@ -11,6 +12,8 @@
 #include <filesystem>
 #include <sys/wait.h>
 #include "dem/explicit.h"
+#include "dem/run.h"
+#include <Eigen/SparseCholesky>
 #include "fem_reference/fem.h"
 #include "test_util.h"
 
@@ -188,4 +191,41 @@ TEST(FailureWarnings, ExplicitDampingAndStepCount) {
   const auto wq = dem::explicit_warnings(q);
   ASSERT_EQ(wq.size(), 1u);
   EXPECT_NE(wq[0].find("steps,"), std::string::npos) << wq[0];
+}
+
+// The static DEM's "exact" carries its round-off as the error bar (dem/run.cc), not 0. At
+// L/h = 100 (10 rows, cond(K) about 3e9) the refinement step changes x by about 3e-8 relative.
+// Against a reference in extended precision (Eigen's SimplicialLDLT in long double, 64-bit
+// mantissa: its own round-off cond(K) 5e-20, below 2e-10 relative, well under the bar being
+// tested) the suite's error must lie within its bar; the old bar of 0 fails. And round-off
+// cannot be below eps relative to the largest translation.
+TEST(SolverLimits, StaticDemErrorBarBoundsItsRoundOff) {
+  const Scene s = study_beam(100.0, 1.0, 0.1);
+  const dem::DemRun run = dem::run_dem(s, s.dem.lambda());
+  ASSERT_EQ(run.displacement.status, Status::exact);
+  const Eigen::VectorXd& u1 = run.result.u;
+  double umax = 0;
+  for (int k = 0; k < u1.size(); ++k)
+    if (k % 3 != 2) umax = std::max(umax, std::abs(u1[k]));
+  const double e1 = run.displacement.error_estimate;
+  EXPECT_GE(e1, std::numeric_limits<double>::epsilon() * umax);
+  const dem::Model& m = run.model;
+  std::vector<int> reduced(m.dofs(), -1);
+  int nf = 0;
+  for (int d = 0; d < m.dofs(); ++d)
+    if (!m.held[d]) reduced[d] = nf++;
+  using SpL = Eigen::SparseMatrix<long double>;
+  const SpL K = dem::assemble_free_lower(m, reduced, nf).cast<long double>();
+  Eigen::Matrix<long double, Eigen::Dynamic, 1> rhs(nf);
+  for (int d = 0; d < m.dofs(); ++d)
+    if (reduced[d] >= 0) rhs[reduced[d]] = m.f_ext[d];
+  Eigen::SimplicialLDLT<SpL, Eigen::Lower> ldlt(K);
+  Eigen::Matrix<long double, Eigen::Dynamic, 1> x = ldlt.solve(rhs);
+  x += ldlt.solve(rhs - K.selfadjointView<Eigen::Lower>() * x);
+  double err = 0;
+  for (int d = 0; d < m.dofs(); ++d)
+    if (reduced[d] >= 0 && d % 3 != 2)
+      err = std::max(err, static_cast<double>(std::abs(u1[d] - x[reduced[d]])));
+  EXPECT_GT(err, 0.0);  // round-off there is, so a bar of 0 is wrong
+  EXPECT_LE(err, e1) << "umax " << umax;
 }
