@@ -253,6 +253,10 @@ ExplicitSystem explicit_system(const Model& m, const BondKernel& kernel, int thr
   sys.f_ext = m.f_ext;
   const BondKernel* k = &kernel;
   sys.stiffness_times = [k, threads](const double* w, double* f) { k->apply(w, f, threads); };
+  if (kernel.bands > 1) {
+    sys.part_start = kernel.band_dof_start;
+    sys.part_dofs = kernel.band_dofs;
+  }
   return sys;
 }
 
@@ -274,14 +278,55 @@ ExplicitStats integrate(const ExplicitSystem& sys, const ExplicitOptions& o, Eig
   Eigen::VectorXd a(n), w(n), f(n), vh(n);
   ExplicitStats st;
 
-  // Relative residual |f_ext - K u| / |f_ext| over free DOFs, weighted; `ku` is K u.
-  auto residual = [&](const Eigen::VectorXd& ku) {
-    double r2 = 0;
-    for (int d = 0; d < n; ++d)
-      if (im[d] > 0) {
-        const double r = (fe[d] - ku[d]) * sys.residual_weight[d];
-        r2 += r * r;
+  // An elementwise pass over every DOF: on more than one thread slab by slab as the kernel
+  // (ExplicitSystem::part_start), else by index. Same values either way.
+  const int parts = static_cast<int>(sys.part_start.size()) - 1;
+  auto for_each_dof = [&](auto&& body) {
+    if (nt > 1 && parts > 0) {
+      const int* start = sys.part_start.data();
+      const int32_t* dofs = sys.part_dofs.data();
+#pragma omp parallel for num_threads(nt) schedule(static)
+      for (int g = 0; g < parts; ++g)
+        for (int q = start[g]; q < start[g + 1]; ++q) body(dofs[q]);
+      return;
+    }
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+    for (int d = 0; d < n; ++d) body(d);
+  };
+
+  // A sum over every DOF, deterministic on any thread count: per slab in the slab's DOF order,
+  // the slabs' sums then added in slab order (one thread or many: the same order). Without
+  // slabs, one sum in DOF order.
+  std::vector<double> partial(std::max(parts, 0));
+  auto sum_dofs = [&](auto&& term) {
+    double t = 0;
+    if (parts > 0) {
+      const int* start = sys.part_start.data();
+      const int32_t* dofs = sys.part_dofs.data();
+#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
+      for (int g = 0; g < parts; ++g) {
+        double sg = 0;
+        for (int q = start[g]; q < start[g + 1]; ++q) sg += term(dofs[q]);
+        partial[g] = sg;
       }
+      for (int g = 0; g < parts; ++g) t += partial[g];
+      return t;
+    }
+    for (int d = 0; d < n; ++d) t += term(d);
+    return t;
+  };
+
+  // Relative residual |f_ext - K u| / |f_ext| over free DOFs, weighted; `ku` is K u. A
+  // non-finite u or v anywhere makes it NaN (the state check rides on the same pass, so the
+  // check step needs no serial scan of the state).
+  const double* rw = sys.residual_weight.data();
+  auto residual = [&](const Eigen::VectorXd& ku) {
+    const double r2 = sum_dofs([&](int d) {
+      const double bad = std::isfinite(u[d]) && std::isfinite(v[d]) ? 0.0 : NAN;
+      if (!(im[d] > 0)) return bad;
+      const double rd = (fe[d] - ku[d]) * rw[d];
+      return rd * rd + bad;
+    });
     return std::sqrt(r2) / fnorm;
   };
   // An instability ends the run (no throw): the caller reports it and fails the run.
@@ -332,7 +377,7 @@ ExplicitStats integrate(const ExplicitSystem& sys, const ExplicitOptions& o, Eig
     }
     r = residual(beta != 0.0 ? ku : f);
     st.history.emplace_back(step, r);
-    if (!std::isfinite(r) || !u.allFinite() || !v.allFinite()) {
+    if (!std::isfinite(r)) {  // includes a non-finite u or v (residual)
       fail(step, "non-finite state");
       return true;
     }
@@ -376,48 +421,45 @@ ExplicitStats integrate(const ExplicitSystem& sys, const ExplicitOptions& o, Eig
       ++step;
       const double* wp = u.data();
       if (beta != 0.0) {
-#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
-        for (int d = 0; d < n; ++d) w[d] = u[d] + beta * vh[d];
+        for_each_dof([&](int d) { w[d] = u[d] + beta * vh[d]; });
         wp = w.data();
       }
       sys.stiffness_times(wp, f.data());
       const bool checking = step % o.check_every == 0 || step == o.max_steps;
       if (!checking && !frame_due(step)) {
-#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
-        for (int d = 0; d < n; ++d) {
+        for_each_dof([&](int d) {
           const double acc = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * vh[d] : 0.0;
           vh[d] += dt * acc;
           u[d] += dt * vh[d];
-        }
+        });
         continue;
       }
-      for (int d = 0; d < n; ++d) {
+      for_each_dof([&](int d) {
         a[d] = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * vh[d] : 0.0;
         v[d] = vh[d] + 0.5 * dt * a[d];
-      }
+      });
       if (frame_due(step)) o.on_frame(step, u, v);
       if (checking) {
         if (check(step)) break;
         if (step == o.max_steps) break;
       }
-      for (int d = 0; d < n; ++d) {
+      for_each_dof([&](int d) {
         vh[d] += dt * a[d];
         u[d] += dt * vh[d];
-      }
+      });
     }
   } else {
     while (step < o.max_steps) {
       ++step;
       // Eqs. (2)-(4) as printed: u with the old velocity and acceleration, v by forward Euler.
-#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
-      for (int d = 0; d < n; ++d) {
+      for_each_dof([&](int d) {
         u[d] += dt * v[d] + 0.5 * dt * dt * a[d];
         v[d] += dt * a[d];
         w[d] = u[d] + beta * v[d];
-      }
+      });
       sys.stiffness_times(w.data(), f.data());
-#pragma omp parallel for num_threads(nt) if (nt > 1) schedule(static)
-      for (int d = 0; d < n; ++d) a[d] = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * v[d] : 0.0;
+      for_each_dof(
+          [&](int d) { a[d] = im[d] > 0 ? im[d] * (fe[d] - f[d]) - alpha * v[d] : 0.0; });
       if (frame_due(step)) o.on_frame(step, u, v);
       if (step % o.check_every != 0 && step != o.max_steps) continue;
       if (check(step)) break;

@@ -92,6 +92,14 @@ struct ExplicitSystem {
   Eigen::VectorXd inv_mass;  // 1/m per DOF (0 for held DOFs)
   Eigen::VectorXd f_ext;
   Eigen::VectorXd residual_weight;  // weights of the residual norm (1 for forces, 1/r moments)
+  // The kernel's slabs as DOF lists (BondKernel::band_dof_start, band_dofs; empty: none). On
+  // more than one thread the integrator's vector passes walk the DOFs slab by slab with the
+  // kernel's static schedule, so each thread updates the u, v and f its kernel phase touched
+  // and the cache lines stay with their core (split by index instead, each step moved them
+  // between the cores: a 231k-bond step took 1.21 ms on 2 threads against 1.62 ms on one while
+  // its kernel alone went from 1.24 to 0.65 ms). Elementwise passes: results are unchanged.
+  std::vector<int> part_start;
+  std::vector<int32_t> part_dofs;
 };
 
 struct ExplicitOptions {
