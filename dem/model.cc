@@ -454,7 +454,7 @@ namespace {
 // The static solve with ties: u = T x over the free DOFs (masters included), a slave row of T
 // holding c at its master's column; T^T K T is symmetric positive definite when the supports
 // hold every rigid mode.
-Eigen::VectorXd solve_static_tied(const Model& m) {
+Eigen::VectorXd solve_static_tied(const Model& m, StaticSolveInfo* info) {
   const int n = m.dofs();
   std::vector<int> reduced(n, -1);
   std::vector<uint8_t> is_slave(n, 0);
@@ -477,8 +477,16 @@ Eigen::VectorXd solve_static_tied(const Model& m) {
   const Eigen::VectorXd rhs = T.transpose() * m.f_ext;
   const Eigen::SparseMatrix<double> Kr_lower = Kr.triangularView<Eigen::Lower>();
   const SpdFactor llt(Kr_lower, "static solve, tied stiffness");
-  const Eigen::VectorXd x = llt.solve(rhs);
+  Eigen::VectorXd x = llt.solve(rhs);
+  // One refinement step, as the untied solve: its change is the error bar (StaticSolveInfo).
+  const Eigen::VectorXd dx = llt.solve(rhs - Kr * x);
+  x += dx;
   const double rel = (Kr * x - rhs).norm() / std::max(rhs.norm(), 1e-300);
+  if (info) {
+    const double xn = x.lpNorm<Eigen::Infinity>();
+    info->refinement_change = xn > 0 ? dx.lpNorm<Eigen::Infinity>() / xn : 0.0;
+    info->backward_error = rel;  // relative residual here (no |K| |x| term)
+  }
   if (!x.allFinite() || !(rel < 1e-8)) {
     std::ostringstream s;
     s << "static solve: relative residual " << rel << " after " << spd_factor_name()
@@ -491,7 +499,7 @@ Eigen::VectorXd solve_static_tied(const Model& m) {
 }  // namespace
 
 Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info, bool estimate_condition) {
-  if (!m.ties.empty()) return solve_static_tied(m);  // info stays NAN: not measured with ties
+  if (!m.ties.empty()) return solve_static_tied(m, info);  // no condition estimate with ties
   const int n = m.dofs();
   std::vector<int> reduced(n, -1);
   int nf = 0;

@@ -79,7 +79,7 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
     // the refinement step's change measures the first solve's forward error (cond(K) times its
     // backward error, 4e-7 relative at L/h = 200, compare/failure_solver.cc), which bounds the
     // refined solution's to first order. In m, over the translations; compare.cc scales it per
-    // metric. Solves with ties do not measure it (0, as before: their residual check is 1e-8).
+    // metric (bearing plates' ties included: the tied solve refines the same way).
     double umax = 0;
     for (int k = 0; k < run.model.dofs(); ++k)
       if (k % 3 != 2) umax = std::max(umax, std::abs(u[k]));

@@ -51,6 +51,12 @@ double SpdFactor::flops() const { return impl_->llt.cholmod().fl; }
 
 double SpdFactor::factor_nonzeros() const { return impl_->llt.cholmod().lnz; }
 
+int SpdFactor::ordering() const {
+  const cholmod_common& c = impl_->llt.cholmod();
+  return c.selected >= 0 && c.selected < CHOLMOD_MAXMETHODS + 1 ? c.method[c.selected].ordering
+                                                                : -1;
+}
+
 const char* spd_factor_name() { return "CHOLMOD supernodal LL^T"; }
 
 }  // namespace bbm::dem

@@ -33,6 +33,7 @@ class SpdFactor {
   // "Performance": a 2D lattice's factor costs O(N^1.5) flops under any ordering).
   double flops() const;
   double factor_nonzeros() const;
+  int ordering() const;  // the ordering CHOLMOD kept (CHOLMOD_AMD, CHOLMOD_METIS, ...)
 
  private:
   struct Impl;

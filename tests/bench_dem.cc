@@ -180,6 +180,10 @@ void BM_StaticFactorCounts(benchmark::State& st) {
   st.counters["particles"] = m.particles.size();
   st.counters["flops"] = fl;
   st.counters["lnz"] = lnz;
+  {  // which ordering CHOLMOD's default kept (its code: 0 natural, 2 AMD, 3 METIS, 4 NESDIS)
+    const SpdFactor f(K, "bench");
+    st.counters["ordering"] = f.ordering();
+  }
   st.counters["flop_rate"] = benchmark::Counter(fl, benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_StaticFactorCounts)->Arg(40)->Arg(80)->Arg(160)->Arg(289)
