@@ -99,7 +99,8 @@ int main(int argc, char** argv) {
   std::string failure_name;
   auto* study_failure = study_cmd->add_option(
       "--failure", failure_name,
-      "instead of a target: where the methods fail, stability, locking, corner or all "
+      "instead of a target: where the methods fail, stability, locking, corner, resolution, "
+      "solver or all "
       "(default folder build/study/failure/)");
   study_target->excludes(study_failure);
   study_failure->excludes(study_target);
