@@ -283,10 +283,12 @@ void BM_SpectrumOldNew(benchmark::State& st) {
 BENCHMARK(BM_SpectrumOldNew)->Arg(0)->Arg(1)->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
-// The whole explicit run of the column to 1e-6 on 1 and 2 threads (Arg): spectrum and
-// integration times as counters, their ratio, the steps.
+// The whole run_explicit of the column (model, kernel, spectrum, integration, post-processing)
+// on range(0) threads, to 1e-6 or stopped at range(1) steps (0: no cap): the parts' times as
+// counters, so a capped run's per-step time gives the speed-up of a full one (31 740 steps).
 void BM_ExplicitColumn(benchmark::State& st) {
-  const Scene s = column_224();
+  Scene s = column_224();
+  if (st.range(1) > 0) s.dem.max_steps = st.range(1);
   const int threads = static_cast<int>(st.range(0));
   ExplicitRun r;
   for (auto _ : st) r = run_explicit(s, 1.0, Integrator::central_difference, threads);
@@ -294,27 +296,14 @@ void BM_ExplicitColumn(benchmark::State& st) {
   st.counters["spectrum_s"] = r.spectrum.wall_s;
   st.counters["integration_s"] = r.stats.wall_s;
   st.counters["spectrum/integration"] = r.spectrum.wall_s / r.stats.wall_s;
-  st.counters["converged"] = r.stats.converged;
-}
-BENCHMARK(BM_ExplicitColumn)->Arg(1)->Arg(2)->Iterations(1)->Repetitions(3)
-    ->ReportAggregatesOnly(true)->UseRealTime()->Unit(benchmark::kSecond);
-
-// The same column, the whole run_explicit (model, kernel, spectrum, integration, post-processing)
-// stopped at a fixed 3 000 steps, on 1 and 2 threads (Arg), in one process: the parts' times as
-// counters, so the speed-up of a run to 1e-6 (31 740 steps) follows from measured parts.
-void BM_ExplicitColumnFixedSteps(benchmark::State& st) {
-  Scene s = column_224();
-  s.dem.max_steps = 3000;
-  const int threads = static_cast<int>(st.range(0));
-  ExplicitRun r;
-  for (auto _ : st) r = run_explicit(s, 1.0, Integrator::central_difference, threads);
-  st.counters["steps"] = r.stats.steps;
-  st.counters["spectrum_s"] = r.spectrum.wall_s;
-  st.counters["integration_s"] = r.stats.wall_s;
   st.counters["per_step_ms"] = 1e3 * r.stats.wall_s / r.stats.steps;
   st.counters["other_s"] = r.result.wall_s - r.spectrum.wall_s - r.stats.wall_s;
+  st.counters["converged"] = r.stats.converged;
 }
-BENCHMARK(BM_ExplicitColumnFixedSteps)->Arg(1)->Arg(2)->Iterations(1)->Repetitions(3)
+BENCHMARK(BM_ExplicitColumn)->Args({1, 0})->Args({2, 0})->Iterations(1)->Repetitions(3)
+    ->ReportAggregatesOnly(true)->UseRealTime()->Unit(benchmark::kSecond);
+// Capped at 3 000 steps (the parts of a run in about 10 s).
+BENCHMARK(BM_ExplicitColumn)->Args({1, 3000})->Args({2, 3000})->Iterations(1)->Repetitions(3)
     ->ReportAggregatesOnly(false)->UseRealTime()->Unit(benchmark::kSecond);
 
 }  // namespace
