@@ -103,6 +103,7 @@ struct DemCornerPoint {
   double dem = NAN, fem = NAN;   // window averages [MPa]: the DEM's, the FEM's at the same window
   double dem_disc = NAN, fem_disc = NAN;  // eq. (10) against the disc average there [MPa]
   Verdict fem_verdict;           // the FEM's window value's own verdict
+  Verdict ratio_verdict;         // DEM / FEM's: the weaker of its two sides (cases/verdict.h)
   long fem_dofs = 0;
   std::string refused;
 };

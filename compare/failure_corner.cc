@@ -53,6 +53,8 @@ DemCornerSeries dem_corner_series(const std::vector<double>& spacings) {
         if (e.metric == "sx_max_mpa") p.dem_disc = e.dem, p.fem_disc = e.fem_at_dem;
       const auto v = r.fem.metrics.find("sx_max_mpa");
       if (v != r.fem.metrics.end()) p.fem_verdict = v->second.verdict;
+      const auto rv = r.ratio_verdicts.find("sx_max_mpa");
+      if (rv != r.ratio_verdicts.end()) p.ratio_verdict = rv->second;
       p.fem_dofs = r.fem.levels.empty() ? 0 : r.fem.levels.back().dofs;
     } catch (const Error& e) {
       p.refused = e.what();

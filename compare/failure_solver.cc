@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
+#include <utility>
 
 #include "cases/errors.h"
 #include "compare/compare.h"
@@ -41,8 +42,9 @@ SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
   Scene s = study_beam(slenderness, 1.0, 0.1);
   s.file = s.name = "fixed_beam_Lh" + num(slenderness, 4);
   const double eps = std::numeric_limits<double>::epsilon();
+  dem::Model m;  // built once: the static solve here, then the explicit run below
   try {
-    const dem::Model m = dem::build_model(s, s.dem.lambda());
+    m = dem::build_model(s, s.dem.lambda());
     p.particles = static_cast<long>(m.particles.size());
     p.bonds = static_cast<long>(m.bonds.size());
     dem::StaticSolveInfo info;
@@ -80,7 +82,7 @@ SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
   // converging to 1e-10 from L/h = 50 here), the optimal damping, 0.99 of its dt_crit.
   try {
     ExplicitCase ec;
-    ec.model = dem::build_model(s, s.dem.lambda());
+    ec.model = std::move(m);
     ec.kernel = dem::BondKernel::build(ec.model);
     ec.spectrum = dem::estimate_spectrum(ec.model, ec.kernel);
     ec.alpha_opt = dem::default_damping(dem::Integrator::central_difference, ec.spectrum).alpha;

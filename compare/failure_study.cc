@@ -330,7 +330,7 @@ SvgPlot dem_corner_section(bool quick, json& j, std::ostringstream& md, const Fi
         "as an exponent (log2 of the ratio of successive values; it equals 1 - lambda only once "
         "the regular part is negligible), the change of DEM/FEM (the DEM's exponent minus the "
         "FEM's), and the FEM's exponent from successive differences (regular part cancelled).\n\n"
-        "| d [m] | particles | DEM [MPa] | FEM same window [MPa] (status) | DEM/FEM | DEM "
+        "| d [m] | particles | DEM [MPa] | FEM same window [MPa] (status) | DEM/FEM (status) | DEM "
         "exponent | DEM - FEM exponent | FEM exponent (differences) |\n"
         "|---|---|---|---|---|---|---|---|\n";
   SvgPlot pd;
@@ -354,13 +354,15 @@ SvgPlot dem_corner_section(bool quick, json& j, std::ostringstream& md, const Fi
         {{"spacing_m", p.spacing}, {"particles", p.particles}, {"x", finite_or_null(p.at.x)},
          {"y", finite_or_null(p.at.y)}, {"dem_window_mpa", finite_or_null(p.dem)},
          {"fem_window_mpa", finite_or_null(p.fem)}, {"fem_status", st},
-         {"fem_reason", p.fem_verdict.reason}, {"dem_disc_mpa", finite_or_null(p.dem_disc)},
+         {"fem_reason", p.fem_verdict.reason},
+         {"ratio_status", status_name(p.ratio_verdict.status)}, {"dem_disc_mpa", finite_or_null(p.dem_disc)},
          {"fem_disc_mpa", finite_or_null(p.fem_disc)}, {"fem_dofs", p.fem_dofs},
          {"dem_value_exponent", finite_or_null(ve)}, {"ratio_exponent", finite_or_null(re)},
          {"fem_difference_exponent", finite_or_null(fe)}, {"refused", p.refused}});
     const auto cell = [](double v, int prec) { return std::isfinite(v) ? fmt(v, prec) : "-"; };
     md << "| " << fmt(p.spacing) << " | " << p.particles << " | " << cell(p.dem, 4) << " | "
-       << cell(p.fem, 4) << " (" << st << ") | " << cell(p.dem / p.fem, 4) << " | "
+       << cell(p.fem, 4) << " (" << st << ") | " << cell(p.dem / p.fem, 4) << " ("
+       << status_name(p.ratio_verdict.status) << ") | "
        << cell(ve, 3) << " | " << cell(re, 3) << " | " << cell(fe, 3) << " |\n";
     if (std::isfinite(p.dem)) sd.x.push_back(p.spacing), sd.y.push_back(p.dem);
     if (std::isfinite(p.fem)) sf.x.push_back(p.spacing), sf.y.push_back(p.fem);
