@@ -407,6 +407,7 @@ int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
   const std::string cases = default_cases_dir();
   TransferOptions to;
   to.cache_dir = calibration_cache_dir();
+  to.fem_cache_dir = default_fem_cache_dir();
   to.progress = !o.quiet;
   for (const char* f : {"fixed_beam.toml", "cantilever.toml", "simply_supported.toml",
                         "axial_mesh2.toml", "transfer/deep_beam.toml"})

@@ -28,7 +28,8 @@ const std::vector<std::string>& paired_metric_names() {
       "uy_max_mm",     "sx_max_mpa",        "sx_min_mpa",     "txy_abs_mpa",
       "sy_max_mpa",    "sy_min_mpa",
       "uy_mid_mm",     "uy_top_mean_mm",    "sx_mid_bottom_mpa", "sx_mid_top_mpa",
-      "uy_tip_mm",     "v_quarter_kn",      "m_mid_knm",      "m_end_knm"};
+      "uy_tip_mm",     "v_quarter_kn",      "m_mid_knm",      "m_end_knm",
+      "sx_mid_bottom_band_mpa", "sx_mid_top_band_mpa"};
   return names;
 }
 
@@ -45,12 +46,13 @@ std::vector<std::string> scene_metrics(const Scene& s) {
         break;
       case AnalyticKind::simply_supported:  // no m_end_knm: a cut through a plate's reactions
         m = {"uy_max_mm", "sx_max_mpa", "sx_min_mpa", "txy_abs_mpa", "uy_mid_mm",
-             "sx_mid_bottom_mpa", "sx_mid_top_mpa", "v_quarter_kn", "m_mid_knm"};
+             "sx_mid_bottom_mpa", "sx_mid_top_mpa", "sx_mid_bottom_band_mpa",
+             "sx_mid_top_band_mpa", "v_quarter_kn", "m_mid_knm"};
         break;
       default:
         m = {"uy_max_mm",      "sx_max_mpa",   "sx_min_mpa", "txy_abs_mpa",
-             "uy_mid_mm",      "sx_mid_bottom_mpa", "sx_mid_top_mpa", "v_quarter_kn",
-             "m_mid_knm",      "m_end_knm"};
+             "uy_mid_mm",      "sx_mid_bottom_mpa", "sx_mid_top_mpa", "sx_mid_bottom_band_mpa",
+             "sx_mid_top_band_mpa", "v_quarter_kn", "m_mid_knm", "m_end_knm"};
     }
   }
   const auto& all = paired_metric_names();
@@ -270,13 +272,18 @@ std::map<std::string, int> fibre_particles(const Probes& pr) {
   return {{"sx_mid_bottom_mpa", pr.mid_bottom}, {"sx_mid_top_mpa", pr.mid_top}};
 }
 
+// The fibre bands at the same particles (compare/fields.h, fibre_band).
+std::map<std::string, int> fibre_band_particles(const Probes& pr) {
+  return {{"sx_mid_bottom_band_mpa", pr.mid_bottom}, {"sx_mid_top_band_mpa", pr.mid_top}};
+}
+
 }  // namespace
 
 fem::MetricFn fem_questions(const Scene& s, const dem::Model& m) {
   // The windows depend on the packing only; the questions that compare with a DEM answer
   // (cmp_*, fem_at_dem_*) are not asked without one.
-  auto wd = std::make_shared<WindowedDem>(windowed_dem(s, m, nullptr));
   const Probes pr = probes(s, m.particles);
+  auto wd = std::make_shared<WindowedDem>(windowed_dem(s, m, nullptr, fibre_band_particles(pr)));
   return [s, &m, pr, wd](const fem::Sampler& smp) {
     FemFields fields;
     return ask_fem(s, m, pr, *wd, fibre_particles(pr), smp, fields);
@@ -315,7 +322,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
   const bool dem_answers = o.run_dem && !r.stress.xx.empty();
   const std::map<std::string, int> fibres = fibre_particles(pr);
   // The windows depend on the packing only (a run with --only fem asks the FEM on them too).
-  const WindowedDem wd = windowed_dem(s, m, dem_answers ? &r : nullptr);
+  const WindowedDem wd =
+      windowed_dem(s, m, dem_answers ? &r : nullptr, fibre_band_particles(pr));
   if (dem_answers) {
     for (const char* k : {"uy_max_mm", "ux_max_mm", "uy_top_mean_mm", "bonds_broken",
                           "bond_sigma_max_mpa", "bond_sigma_min_mpa", "bond_tau_max_mpa"})

@@ -128,7 +128,26 @@ std::string eq10_name(const std::string& metric) {
   return at == std::string::npos ? metric + "_eq10" : metric.substr(0, at) + "_eq10_mpa";
 }
 
-WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result* r) {
+dem::Window fibre_band(const dem::Model& m, int k) {
+  const dem::Particles& p = m.particles;
+  const auto cell = dem::primitive_cell(m);
+  dem::Window w;
+  w.centre = k;
+  w.x0 = std::max(0.0, p.x[k] - cell[0]);
+  w.x1 = std::min(m.body.width, p.x[k] + cell[0]);
+  const double depth = std::min(1.5 * cell[1], m.body.height);
+  if (p.y[k] <= 0.5 * m.body.height) {
+    w.y0 = 0;
+    w.y1 = depth;
+  } else {
+    w.y0 = m.body.height - depth;
+    w.y1 = m.body.height;
+  }
+  return w;
+}
+
+WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result* r,
+                         const std::map<std::string, int>& bands) {
   WindowedDem w;
   const dem::Particles& p = m.particles;
   const auto cell = dem::primitive_cell(m);
@@ -136,6 +155,10 @@ WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result*
   // is still a union of whole cells at an edge and a corner (dem/README.md, "Windows").
   w.windows = dem::coarse_windows(m, 2.0 * cell[0], 2.0 * cell[1]);
   if (r) w.field = dem::window_stress(m, r->consistent, w.windows);
+  for (const auto& [name, k] : bands) {
+    w.bands[name] = fibre_band(m, k);
+    if (r) w.band_field[name] = dem::window_stress(m, r->consistent, {w.bands[name]}).front();
+  }
   auto corners = singular_corners(s);
   for (const Vec2& q : load_introduction_points(s)) corners.emplace_back(q.x, q.y);  // bearings
   const double keep_out =
@@ -171,6 +194,7 @@ void windowed_dem_metrics(const WindowedDem& w, std::map<std::string, double>& o
   }
   for (const auto& [name, k] : window_particles)
     if (w.window_of[k] >= 0) out[name] = w.field[w.window_of[k]][0] * 1e-6;
+  for (const auto& [name, v] : w.band_field) out[name] = v[0] * 1e-6;
 }
 
 namespace {
@@ -220,6 +244,7 @@ void windowed_fem_metrics(const WindowedDem& w, const dem::Model& m, const fem::
   }
   for (const auto& [name, k] : window_particles)
     if (w.window_of[k] >= 0) out[name] = fields.window[w.window_of[k]][0] * 1e-6;
+  for (const auto& [name, b] : w.bands) out[name] = avg.average(b.x0, b.x1, b.y0, b.y1)[0] * 1e-6;
   if (w.field.empty()) return;  // no DEM answers (--only fem, or a run that blew up)
   const auto win = field_error(w.field, fields.window, w.compared, area);
   const auto disc = field_error(w.eq10, fields.disc, w.eq10_compared, {});

@@ -53,9 +53,23 @@ struct WindowedDem {
   std::vector<std::array<double, 3>> eq10;       // eq. (10) per particle [Pa]
   std::vector<char> eq10_compared;               // particles the eq. (10) field error uses
   std::map<std::string, int> dem_extreme, dem_extreme_eq10;  // metric -> window / particle
+  // Named boxes asked of both methods besides the windows (the fibre bands, below).
+  std::map<std::string, dem::Window> bands;
+  std::map<std::string, std::array<double, 3>> band_field;  // DEM consistent stress [Pa]
 };
 // `r` may be null (no DEM answers: --only fem, a run that blew up): the windows only.
-WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result* r);
+// `bands`: name -> edge particle of the largest kind, whose fibre band is asked (fibre_band).
+WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result* r,
+                         const std::map<std::string, int>& bands = {});
+
+// The fibre band of an edge particle k (dem/README.md, "Windows", "The fibre band"): the box
+// two primitive cells wide centred on k, from the edge it is on (bottom or top) 1.5 row pitches
+// into the body: the edge row's tiles and the whole tiles of the next row. The section policy
+// moves delta of section from the edge rows' bonds to the next rows' (weights 1/2 - delta,
+// 1 + delta); over this band the weights add to the 1.5 rows of the body, so under a uniform
+// strain its DEM mean is the lattice's homogenised stress whatever delta is, where the one-cell
+// edge window reads 1 - delta/2 of it (mesh 1: Windows.FibreBandReadsTheLatticeStress...).
+dem::Window fibre_band(const dem::Model& m, int k);
 
 // The DEM's answers of the windowed comparison [MPa]: the extremes over windows (consistent
 // stress) and over particles (eq10_name, eq. (10)), and the window stress of `window_particles`

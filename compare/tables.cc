@@ -70,6 +70,8 @@ const Row kWellPosed[] = {{"uy_mid_mm", "u_y at midspan", "mm"},
                           {"uy_tip_mm", "u_y at mid-height of the right edge", "mm"},
                           {"sx_mid_bottom_mpa", "sigma_x, midspan bottom window", "MPa"},
                           {"sx_mid_top_mpa", "sigma_x, midspan top window", "MPa"},
+                          {"sx_mid_bottom_band_mpa", "sigma_x, midspan bottom 1.5-pitch band", "MPa"},
+                          {"sx_mid_top_band_mpa", "sigma_x, midspan top 1.5-pitch band", "MPa"},
                           {"v_quarter_kn", "|V| at L/4", "kN"},
                           {"m_mid_knm", "|M| at midspan", "kN m"},
                           {"m_end_knm", "|M| at the end", "kN m"}};

@@ -22,7 +22,48 @@ std::string fx(double v, int p) {
 }
 
 
-bool is_fibre(const std::string& m) { return m == "sx_mid_top_mpa" || m == "sx_mid_bottom_mpa"; }
+// The midspan fibre stresses: the one-cell edge windows and the 1.5-pitch bands
+// (compare/fields.h, fibre_band). The goal's 5 % is judged on the bands: the one-cell window
+// reads 1 - delta/2 of the stress under the section policy by construction (README,
+// "Calibration that transfers"), a quadrature of that policy, not a stress error.
+bool is_fibre(const std::string& m) {
+  return m == "sx_mid_top_mpa" || m == "sx_mid_bottom_mpa" || m == "sx_mid_top_band_mpa" ||
+         m == "sx_mid_bottom_band_mpa";
+}
+
+
+// A ratio as the tables print it: with a mark when its verdict (the weaker of the DEM's and
+// the FEM's, cases/verdict.h) is not exact or converged: "?" undetermined, "+" not converged
+// to fem.tolerance (its bound, in the CSV, may still be small), "s" singular.
+std::string cell(const TransferRow& r, int p) {
+  const char* mark = r.verdict.gateable()                          ? ""
+                     : r.verdict.status == Status::not_converged ? "+"
+                     : r.verdict.status == Status::singular      ? "s"
+                                                                 : "?";
+  return fx(r.ratio, p) + mark;
+}
+
+// "within": yes when every ratio at 10 rows or more has a gateable verdict and lies within
+// `tol` of 1 with its error bar; "no" when a gateable one lies outside by more than its bar;
+// otherwise "undetermined", with the count of ratios that have no converged reference.
+std::string within(const std::vector<const TransferRow*>& rs, double tol) {
+  if (rs.empty()) return "-";
+  int open = 0;
+  bool out = false, unsure = false;
+  for (const TransferRow* r : rs) {
+    if (!r->verdict.gateable()) {
+      ++open;
+      continue;
+    }
+    const double e = std::isfinite(r->verdict.error_estimate) ? r->verdict.error_estimate : 0.0;
+    if (std::abs(r->ratio - 1) - e > tol) out = true;
+    if (std::abs(r->ratio - 1) + e > tol) unsure = true;
+  }
+  if (out) return "**no**";
+  if (open == 0 && !unsure) return "yes";
+  return "undetermined (" + std::to_string(open) + " of " + std::to_string(rs.size()) +
+         " without a converged FEM)";
+}
 
 }  // namespace
 
@@ -59,9 +100,26 @@ std::vector<TransferRow> transfer_table(const TransferOptions& o, std::ostream* 
           }
           Scene s = load_scene(file, sets);
           s.gates.clear();  // the shipped bands are for the shipped size and policy
+          std::vector<std::string> judged{deflection_metric(s)};
+          if (!column) {  // the fibre bands are asked of every beam, also one that lists its metrics
+            std::vector<std::string> asked = scene_metrics(s);
+            for (const char* b : {"sx_mid_top_band_mpa", "sx_mid_bottom_band_mpa"}) {
+              if (std::find(asked.begin(), asked.end(), b) == asked.end()) asked.push_back(b);
+              judged.push_back(b);
+            }
+            s.compare.metrics = asked;
+          }
+          if (o.fem_degree > 0) {
+            s.fem.degree = o.fem_degree;
+            s.fem.degree_auto = false;
+            s.fem.converge_on = judged;
+          }
+          if (o.fem_tolerance > 0) s.fem.tolerance = o.fem_tolerance;
+          s.fem.refinements = std::max(s.fem.refinements, o.fem_refinements);
           dem::resolve_calibration(s, o.cache_dir);
           CompareOptions co;
           co.fem_study = have_study ? &study : nullptr;
+          co.fem_cache_dir = o.fem_cache_dir;
           const CaseComparison c = compare_case(s, s.dem.lambda(), co);
           if (!have_study) {
             study = c.fem;
@@ -69,7 +127,8 @@ std::vector<TransferRow> transfer_table(const TransferOptions& o, std::ostream* 
           }
           std::vector<std::string> metrics{deflection_metric(s)};
           if (!column)
-            for (const char* m : {"sx_mid_top_mpa", "sx_mid_bottom_mpa", "m_mid_knm"})
+            for (const char* m : {"sx_mid_top_mpa", "sx_mid_bottom_mpa", "sx_mid_top_band_mpa",
+                                  "sx_mid_bottom_band_mpa", "m_mid_knm"})
               metrics.push_back(m);
           for (const std::string& m : metrics) {
             if (!c.ratios.count(m)) continue;
@@ -138,63 +197,124 @@ std::string transfer_md(const std::vector<TransferRow>& rows) {
     sizes.insert(r.rows);
   }
   using Key = std::tuple<std::string, Packing, CalibrationPolicy>;
-  std::map<Key, std::map<int, const TransferRow*>> defl, top, bot;
+  std::map<Key, std::map<int, const TransferRow*>> defl, top, bot, top1, bot1;
   for (const TransferRow& r : rows) {
     const Key k{r.scene, r.packing, r.policy};
     if (r.metric.rfind("uy_", 0) == 0) defl[k][r.rows] = &r;
-    if (r.metric == "sx_mid_top_mpa") top[k][r.rows] = &r;
-    if (r.metric == "sx_mid_bottom_mpa") bot[k][r.rows] = &r;
+    if (r.metric == "sx_mid_top_band_mpa") top[k][r.rows] = &r;
+    if (r.metric == "sx_mid_bottom_band_mpa") bot[k][r.rows] = &r;
+    if (r.metric == "sx_mid_top_mpa") top1[k][r.rows] = &r;
+    if (r.metric == "sx_mid_bottom_mpa") bot1[k][r.rows] = &r;
   }
   // Summary per policy.
   o << "| policy | worst deflection DEM/FEM, rows >= 10 (where) | within 2 % | monotone series "
-       "| worst midspan fibre DEM/FEM, rows >= 10 (where) | within 5 % |\n|---|---|---|---|---|---|\n";
+       "| worst midspan fibre band DEM/FEM, rows >= 10 (where) | within 5 % | worst one-cell "
+       "fibre window (not judged) |\n|---|---|---|---|---|---|---|\n";
   std::set<CalibrationPolicy> pols;
   for (const TransferRow& r : rows) pols.insert(r.policy);
   for (CalibrationPolicy pol : pols) {
     const TransferRow* worst = nullptr;
     const TransferRow* worst_f = nullptr;
-    int series = 0, monotone = 0;
+    std::vector<const TransferRow*> judged_d, judged_f;
+    int series = 0, monotone = 0, unresolved = 0;
     for (const auto& [k, byn] : defl) {
       if (std::get<2>(k) != pol) continue;
       ++series;
-      // Monotone: the ratio moves one way as the discs shrink (changes below 1e-4, the FEM
-      // reference's tolerance, are not a turn).
+      // Monotone: the ratio moves one way as the discs shrink. A step has a direction only
+      // when it exceeds the two ratios' error bars together (the reference's bound and the
+      // DEM's round-off), and both are gateable. A series with a resolved turn is not
+      // monotone; one without, but with a step of unknown direction, is unresolved (it may or
+      // may not turn there); monotone means every step resolved and all one way.
       int dir = 0;
-      bool mono = true;
-      double prev = NAN;
+      bool mono = true, resolved = true;
+      const TransferRow* prev = nullptr;
       for (const auto& [n, r] : byn) {
+        if (n >= 10) judged_d.push_back(r);
         if (n >= 10 && (!worst || std::abs(r->ratio - 1) > std::abs(worst->ratio - 1))) worst = r;
-        if (std::isfinite(prev) && std::abs(r->ratio - prev) > 1e-4) {
-          const int d = r->ratio > prev ? 1 : -1;
-          if (dir != 0 && d != dir) mono = false;
-          dir = d;
+        if (prev) {
+          const bool known = prev->verdict.gateable() && r->verdict.gateable();
+          const double bars = known ? prev->verdict.error_estimate + r->verdict.error_estimate : 0;
+          if (!known || !std::isfinite(bars) || std::abs(r->ratio - prev->ratio) <= bars) {
+            resolved = false;  // no direction known for this step
+          } else {
+            const int d = r->ratio > prev->ratio ? 1 : -1;
+            if (dir != 0 && d != dir) mono = false;
+            dir = d;
+          }
         }
-        prev = r->ratio;
+        prev = r;
+      }
+      if (!resolved && mono) {
+        ++unresolved;
+        continue;
       }
       monotone += mono;
     }
-    for (auto* m : {&top, &bot})
+    const TransferRow* worst_1 = nullptr;
+    for (auto* m : {&top, &bot, &top1, &bot1})
       for (const auto& [k, byn] : *m) {
         if (std::get<2>(k) != pol) continue;
-        for (const auto& [n, r] : byn)
-          if (n >= 10 && (!worst_f || std::abs(r->ratio - 1) > std::abs(worst_f->ratio - 1)))
-            worst_f = r;
+        const bool band = m == &top || m == &bot;
+        const TransferRow*& w = band ? worst_f : worst_1;
+        for (const auto& [n, r] : byn) {
+          if (n >= 10 && band) judged_f.push_back(r);
+          if (n >= 10 && (!w || std::abs(r->ratio - 1) > std::abs(w->ratio - 1))) w = r;
+        }
       }
     auto where = [](const TransferRow* r) {
-      return r ? fx(r->ratio, 4) + " (" + r->scene + ", " + packing_name(r->packing) + ", " +
-                     std::to_string(r->rows) + (r->metric == "sx_mid_top_mpa" ? ", top" :
-                                                r->metric == "sx_mid_bottom_mpa" ? ", bottom"
-                                                                                 : "") + ")"
+      return r ? cell(*r, 4) + " (" + r->scene + ", " + packing_name(r->packing) + ", " +
+                     std::to_string(r->rows) +
+                     (r->metric.find("_top_") != std::string::npos      ? ", top"
+                      : r->metric.find("_bottom_") != std::string::npos ? ", bottom"
+                                                                        : "") +
+                     ")"
                : std::string("-");
     };
-    o << "| " << calibration_name(pol) << " | " << where(worst) << " | "
-      << (worst && std::abs(worst->ratio - 1) <= 0.02 ? "yes" : "**no**") << " | " << monotone
-      << " of " << series << " | " << where(worst_f) << " | "
-      << (worst_f && std::abs(worst_f->ratio - 1) <= 0.05 ? "yes" : "**no**") << " |\n";
+    o << "| " << calibration_name(pol) << " | " << where(worst) << " | " << within(judged_d, 0.02)
+      << " | " << monotone << " of " << series
+      << (unresolved ? " (" + std::to_string(unresolved) + " unresolved)" : std::string())
+      << " | " << where(worst_f) << " | "
+      << within(judged_f, 0.05) << " | " << where(worst_1) << " |\n";
   }
+  // The fibre bands by packing: the square lattices are cubic continua (nu 0 and 0.16, E at
+  // 45 degrees not E), the hexagonal one is isotropic (dem/README.md, "Calibration policies").
+  std::set<Packing> packs;
+  for (const TransferRow& r : rows) packs.insert(r.packing);
+  o << "\nMidspan fibre bands by packing, rows >= 10: worst DEM/FEM (where), within 5 %\n\n| policy |";
+  for (Packing pk : packs) o << " " << packing_name(pk) << " |";
+  o << "\n|---|";
+  for (size_t k = 0; k < packs.size(); ++k) o << "---|";
   o << "\n";
+  for (CalibrationPolicy pol : pols) {
+    o << "| " << calibration_name(pol) << " |";
+    for (Packing pk : packs) {
+      const TransferRow* w = nullptr;
+      std::vector<const TransferRow*> judged;
+      for (auto* m : {&top, &bot})
+        for (const auto& [k, byn] : *m) {
+          if (std::get<2>(k) != pol || std::get<1>(k) != pk) continue;
+          for (const auto& [n, r] : byn)
+            if (n >= 10) {
+              judged.push_back(r);
+              if (!w || std::abs(r->ratio - 1) > std::abs(w->ratio - 1)) w = r;
+            }
+        }
+      o << " " << (w ? cell(*w, 4) + " (" + w->scene + ", " + std::to_string(w->rows) +
+                           (w->metric.find("_top_") != std::string::npos ? ", top)" : ", bottom)")
+                     : std::string("-"))
+        << ", " << within(judged, 0.05) << " |";
+    }
+    o << "\n";
+  }
+  o << "\nMarks: `?` undetermined, `+` not converged to fem.tolerance, `s` singular (the weaker "
+       "of the DEM's and the FEM's verdicts; the CSV has each status and error bar). \"within\" "
+       "is yes only when every ratio at 10 rows or more has a converged reference and is within "
+       "the goal with its error bar; no when a converged one is outside it beyond its bar. A "
+       "series is monotone when every step between sizes exceeds the two ratios' error bars "
+       "and all go one way; unresolved when no resolved step turns but some step is within "
+       "its bars.\n\n";
   for (const std::string& sc : scenes) {
-    o << "#### " << sc << ": DEM/FEM of the deflection (fibres top / bottom at midspan)\n\n"
+    o << "#### " << sc << ": DEM/FEM of the deflection (midspan fibre bands top / bottom)\n\n"
       << "| packing | policy | lambda | E_bond/E |";
     for (int n : sizes) o << " " << n << " rows |";
     o << "\n|---|---|---|---|";
@@ -212,10 +332,9 @@ std::string transfer_md(const std::vector<TransferRow>& rows) {
         << " | " << fx(ref->bond_young / 30e9, 4) << " |";
       for (int n : sizes) {
         const auto f = byn.find(n);
-        o << " " << (f == byn.end() ? std::string("-") : fx(f->second->ratio, 4));
+        o << " " << (f == byn.end() ? std::string("-") : cell(*f->second, 4));
         if (top.count(k) && bot.count(k) && top.at(k).count(n) && bot.at(k).count(n))
-          o << " (" << fx(top.at(k).at(n)->ratio, 3) << " / " << fx(bot.at(k).at(n)->ratio, 3)
-            << ")";
+          o << " (" << cell(*top.at(k).at(n), 3) << " / " << cell(*bot.at(k).at(n), 3) << ")";
         o << " |";
       }
       o << "\n";

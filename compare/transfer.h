@@ -30,6 +30,17 @@ struct TransferOptions {
   std::vector<CalibrationPolicy> policies{CalibrationPolicy::paper, CalibrationPolicy::column,
                                     CalibrationPolicy::lattice, CalibrationPolicy::section};
   std::string cache_dir;  // the column policy's cache
+  std::string fem_cache_dir;  // the FEM level cache (one study per body, re-asked per packing)
+  // The reference's degree and what its study waits for: Q4 converges the deflection, the
+  // fibre bands and the midspan moment on every scene of the table (the clamped corners and
+  // the bearing plates are singular: Q2 stops at bounds of 2.5e-4 on the deep beam, and the
+  // simply supported beam's window stresses do not settle in Q2). 0: the scene's own.
+  int fem_degree = 4;
+  // The reference's tolerance: a fifth of the smallest step the monotone rule should resolve
+  // (1e-4 of the ratio), so that its error bars do not hide the turns it judges. Studies that
+  // stop short of it say so (their ratios are then not gateable, and counted as such).
+  double fem_tolerance = 2e-5;
+  int fem_refinements = 6;  // at least this many levels may be used (the deep beam needs 6)
   bool progress = false;
 };
 

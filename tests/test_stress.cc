@@ -12,6 +12,7 @@
 #include "compare/fields.h"
 #include "dem/diagnostics.h"
 #include "dem/model.h"
+#include "dem/policy.h"
 #include "test_util.h"
 
 using namespace bbm;
@@ -224,6 +225,65 @@ TEST(Windows, InteriorWindowsReadOneStressUnderUniformStrain) {
   const int big = 61 * 5 + 30, small = 61 * 11 + 60 * 5 + 30;
   EXPECT_GT(std::abs(r.consistent.xx[big] - r.consistent.xx[small]),
             0.1 * std::abs(r.consistent.xx[big]));
+}
+
+// The fibre band (compare/fields.h, fibre_band) under the section policy, derived by hand for
+// the square packing (mesh 1). Under u = (e x, 0), theta = 0, only the row bonds carry force,
+// each w_k EA e with the row's weight w_k (edge rows 1/2 - delta, next rows 1 + delta, the rest
+// 1); a particle's consistent stress is sum arm F / (b |T_p|) with arms s/2 to its two bonds'
+// contact points: s w_k EA e / (b |T_p|). Interior tiles are s^2 and edge tiles s^2 / 2, so
+// with sigma_0 = EA e / (b s) the edge row reads 2 (1/2 - delta) sigma_0 on its half tile and
+// the next row (1 + delta) sigma_0. The band, 1.5 s deep, averages
+// ((1 - 2 delta) s/2 + (1 + delta) s) / (1.5 s) = 1 of sigma_0, the interior window's value,
+// whatever delta is; the one-cell edge window (s deep: the edge row's half tile and half the
+// next row's) reads ((1 - 2 delta) + (1 + delta)) / 2 = 1 - delta / 2. Mesh 2 adds diagonal
+// bonds, unweighted: the band holds the edge row's tiles, the small discs between it and the
+// next row, the next row's tiles and half the small discs' tiles below, i.e. 1.5 cells of
+// every bond end (each small tile's four diagonal ends carry equal moments under this field),
+// so it reads the interior value too. Round-off: sums of O(100) terms, 1e-9 relative.
+TEST(Windows, FibreBandReadsTheLatticeStressUnderTheSectionPolicy) {
+  for (const char* pk : {"square", "square_centered"}) {
+    SCOPED_TRACE(pk);
+    Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml",
+                         {{"dem.packing", std::string("\"") + pk + "\""},
+                          {"dem.calibration", "\"section\""}});
+    resolve_calibration(s, "");
+    const double delta = s.dem.edge_delta[0];
+    ASSERT_GT(delta, 0.05);  // (2 + lambda^2) N / (24 (N - 1)) = 0.130 for mesh 1, 10 rows
+    const Model m = build_model(s, s.dem.lambda());
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(m.dofs());
+    for (int k = 0; k < m.particles.size(); ++k) u[3 * k] = 1e-4 * m.particles.x[k];
+    Model free = m;
+    std::fill(free.held.begin(), free.held.end(), 0);  // bond forces only
+    free.loads.clear();
+    const Result r = post_process(free, u);
+    const auto cell = primitive_cell(m);
+    const auto w = coarse_windows(free, 2 * cell[0], 2 * cell[1]);
+    const auto ws = window_stress(free, r.consistent, w);
+    const Particles& p = m.particles;
+    auto find = [&](double x, double y) {
+      for (size_t i = 0; i < w.size(); ++i)
+        if (std::abs(p.x[w[i].centre] - x) < 1e-9 && std::abs(p.y[w[i].centre] - y) < 1e-9)
+          return static_cast<int>(i);
+      return -1;
+    };
+    const int inner = find(3.0, 0.5), top = find(3.0, 1.0), bottom = find(3.0, 0.0);
+    ASSERT_GE(inner, 0);
+    ASSERT_GE(top, 0);
+    ASSERT_GE(bottom, 0);
+    const double sigma = ws[inner][0];
+    ASSERT_GT(sigma, 0);
+    for (int edge : {top, bottom}) {
+      const Window band = compare::fibre_band(free, w[edge].centre);
+      EXPECT_NEAR(band.y1 - band.y0, 1.5 * cell[1], 1e-12);
+      const auto b = window_stress(free, r.consistent, {band}).front();
+      EXPECT_NEAR(b[0], sigma, 1e-9 * sigma);
+      if (std::string(pk) == "square")
+        EXPECT_NEAR(ws[edge][0], (1 - 0.5 * delta) * sigma, 1e-9 * sigma);
+      else  // the one-cell window misses delta / 2 of the row bonds' share: below the interior
+        EXPECT_LT(ws[edge][0], (1 - 0.05 * delta) * sigma);
+    }
+  }
 }
 
 // The FEM window average is exact for the Q_p interpolant: a cell field holding the polynomial

@@ -28,8 +28,9 @@ std::string held_back(int which, const char* packing, double spacing) {
     << "[loads.top]\nline_load = [0.0, -1e6]\n"
     << "[dem]\npacking = \"" << packing << "\"\nspacing = " << spacing
     << "\ncalibration = \"section\"\n"
-    << "[fem]\ndegree = 2\n"
-    << "[compare]\nmetrics = [\"uy_tip_mm\", \"uy_mid_mm\"]\n";
+    << "[fem]\ndegree = 4\n"
+    << "[compare]\nmetrics = [\"uy_tip_mm\", \"uy_mid_mm\", \"sx_mid_top_band_mpa\", "
+       "\"sx_mid_bottom_band_mpa\"]\n";
   return s.str();
 }
 
@@ -39,7 +40,19 @@ std::string held_back(int which, const char* packing, double spacing) {
 // or more across the depth, on every packing. The deflection is the midspan particle's nearest
 // the centre (the cantilever: the free end's, at mid-depth): compare_case's uy_mid_mm and
 // uy_tip_mm, the FEM at the same points. The 2 % is the issue's target, not a fitted band; the
-// FEM's own error (Richardson, below 1e-4) is inside it.
+// FEM's own error (Richardson, below 1e-4) is inside it, and is asserted to be known: the
+// reference is Q4, which converges on these clamped bodies (the clamped corners are singular:
+// Q2 stopped at a bound of 2.5e-4 on the clamped beam's deflection, "not converged", and its
+// window stresses did not settle; comparing with such a reference would judge the DEM against
+// an unknown).
+//
+// The midspan fibre bands (compare/fields.h, fibre_band: the edge row's tiles and the next
+// row's, 1.5 pitches deep, where the section policy's row weights add to the body's) are held
+// to the goal's 5 % on the square_centered and hexagonal packings. The square packing is not
+// held to it on the loaded (top) fibre: its lattice is a cubic continuum with nu = 0 (E_x and G
+// matched, E at 45 degrees and nu not: dem/README.md), and the stress near the loaded edge of a
+// short clamped body is two-dimensional; it reads 0.94-0.95 there (README, "Calibration that
+// transfers"), which the test prints.
 //
 // The hexagonal packing used to be held to a weaker bound here, (1 - n_c r / L)^4 x 0.98: its
 // odd rows' end discs, a radius inside the wall, were held there, so half the rows were clamped
@@ -59,9 +72,21 @@ TEST(TransferHeldBack, SectionPolicyOnScenesNotTunedOn) {
         const std::string m = which == 0 ? "uy_tip_mm" : "uy_mid_mm";
         ASSERT_TRUE(c.ratios.count(m));
         const double ratio = c.ratios.at(m);
-        std::printf("  %s %s %d rows: %s DEM/FEM %.4f\n", s.name.c_str(), pk, rows, m.c_str(),
-                    ratio);
+        std::printf("  %s %s %d rows: %s DEM/FEM %.4f (%s)\n", s.name.c_str(), pk, rows, m.c_str(),
+                    ratio, status_name(c.ratio_verdicts.at(m).status));
+        for (const char* f : {"sx_mid_top_band_mpa", "sx_mid_bottom_band_mpa"})
+          if (c.ratios.count(f))
+            std::printf("    %s DEM/FEM %.4f (%s, +- %.1e)\n", f, c.ratios.at(f),
+                        status_name(c.ratio_verdicts.at(f).status),
+                        c.ratio_verdicts.at(f).error_estimate);
         SCOPED_TRACE(s.name + " " + pk + " " + std::to_string(rows));
         EXPECT_NEAR(ratio, 1.0, 0.02);
+        EXPECT_TRUE(c.ratio_verdicts.at(m).gateable()) << c.ratio_verdicts.at(m).reason;
+        for (const char* f : {"sx_mid_top_band_mpa", "sx_mid_bottom_band_mpa"}) {
+          ASSERT_TRUE(c.ratios.count(f)) << f;
+          EXPECT_TRUE(c.ratio_verdicts.at(f).gateable()) << f << ": " << c.ratio_verdicts.at(f).reason;
+          if (std::string(pk) != "square" || std::string(f) == "sx_mid_bottom_band_mpa")
+            EXPECT_NEAR(c.ratios.at(f), 1.0, 0.05) << f;
+        }
       }
 }
