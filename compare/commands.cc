@@ -402,17 +402,84 @@ int cmd_calibrate(const CalibrateOptions& o, std::ostream& out) {
   return chk.pass ? 0 : 1;
 }
 
+namespace {
+// "a,b,c" -> {"a", "b", "c"}; empty: {}.
+std::vector<std::string> split_list(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) out.push_back(item);
+  return out;
+}
+
+// The items of a --option list, each one of `names` (InputError naming the option otherwise).
+template <class T>
+std::vector<T> pick(const std::string& option, const std::string& text,
+                    const std::vector<std::pair<std::string, T>>& names) {
+  std::vector<T> out;
+  for (const std::string& item : split_list(text)) {
+    auto it = std::find_if(names.begin(), names.end(),
+                           [&](const auto& n) { return n.first == item; });
+    if (it == names.end()) {
+      std::string all;
+      for (const auto& n : names) all += (all.empty() ? "" : ", ") + n.first;
+      throw InputError("command line", option, "\"" + item + "\" is not one of " + all);
+    }
+    out.push_back(it->second);
+  }
+  if (out.empty()) throw InputError("command line", option, "give one or more values");
+  return out;
+}
+}  // namespace
+
 int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::string cases = default_cases_dir();
   TransferOptions to;
   to.cache_dir = calibration_cache_dir();
   to.progress = !o.quiet;
-  for (const char* f : {"fixed_beam.toml", "cantilever.toml", "simply_supported.toml",
-                        "axial_mesh2.toml", "transfer/deep_beam.toml"})
-    if (!o.quick || std::string(f) == "fixed_beam.toml" || std::string(f) == "transfer/deep_beam.toml")
-      to.scenes.push_back((fs::path(cases) / f).string());
+  const std::vector<std::pair<std::string, std::string>> scene_files{
+      {"fixed_beam", "fixed_beam.toml"}, {"cantilever", "cantilever.toml"},
+      {"simply_supported", "simply_supported.toml"}, {"axial_mesh2", "axial_mesh2.toml"},
+      {"deep_beam", "transfer/deep_beam.toml"}};
+  std::vector<std::string> files;
+  if (!o.scenes.empty()) {
+    files = pick("--scenes", o.scenes, scene_files);
+  } else {
+    for (const auto& [name, f] : scene_files)
+      if (!o.quick || name == "fixed_beam" || name == "deep_beam") files.push_back(f);
+  }
+  for (const std::string& f : files) to.scenes.push_back((fs::path(cases) / f).string());
   if (o.quick) to.rows = {5, 10};
+  if (!o.packings.empty())
+    to.packings = pick<Packing>("--packings", o.packings,
+                                {{"square", Packing::square},
+                                 {"square_centered", Packing::square_centered},
+                                 {"hexagonal", Packing::hexagonal}});
+  if (!o.policies.empty())
+    to.policies = pick<CalibrationPolicy>("--policies", o.policies,
+                                          {{"paper", CalibrationPolicy::paper},
+                                           {"column", CalibrationPolicy::column},
+                                           {"lattice", CalibrationPolicy::lattice},
+                                           {"section", CalibrationPolicy::section}});
+  if (!o.rows.empty()) {
+    // Two rows or more make a body; 200 rows across the fixed beam's depth are already about
+    // 280 000 particles (dem.max_particles refuses larger ones with its own message).
+    to.rows.clear();
+    for (const std::string& item : split_list(o.rows)) {
+      size_t used = 0;
+      int n = 0;
+      try {
+        n = std::stoi(item, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || used != item.size() || n < 2 || n > 200)
+        throw InputError("command line", "--rows",
+                         "\"" + item + "\" is not a whole number in [2, 200]");
+      to.rows.push_back(n);
+    }
+    if (to.rows.empty()) throw InputError("command line", "--rows", "give one or more values");
+  }
   const std::string dir = o.out_dir.empty()
                               ? (fs::path(build_dir_of_executable()) / "transfer").string()
                               : o.out_dir;

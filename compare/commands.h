@@ -56,6 +56,9 @@ struct TransferCmdOptions {
   std::string out_dir;  // empty: <build>/transfer
   bool quick = false;   // the fixed and deep beams at 5 and 10 rows only
   bool quiet = false;
+  // Subsets of the table (comma-separated; empty: all): scene names (fixed_beam, cantilever,
+  // simply_supported, axial_mesh2, deep_beam), packings, rows across the depth, policies.
+  std::string scenes, packings, rows, policies;
 };
 // The transfer table (compare/transfer.h): transfer.md, transfer.csv and transfer.svg.
 int cmd_transfer(const TransferCmdOptions& o, std::ostream& out);

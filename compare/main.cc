@@ -121,6 +121,13 @@ int main(int argc, char** argv) {
   tra_cmd->add_option("--out", tra.out_dir, "output folder (default: build/transfer/)");
   tra_cmd->add_flag("--quick", tra.quick, "the fixed and deep beams at 5 and 10 rows only");
   tra_cmd->add_flag("--quiet,-q", tra.quiet, "print only the summary line");
+  tra_cmd->add_option("--scenes", tra.scenes,
+                      "subset, comma-separated: fixed_beam, cantilever, simply_supported, "
+                      "axial_mesh2, deep_beam (default: all five; --quick: fixed and deep beams)");
+  tra_cmd->add_option("--packings", tra.packings, "subset: square, square_centered, hexagonal");
+  tra_cmd->add_option("--rows", tra.rows, "rows across the depth, e.g. 5,10,20 (default: "
+                      "5,10,20,30,40)");
+  tra_cmd->add_option("--policies", tra.policies, "subset: paper, column, lattice, section");
 
   std::string help_on;
   auto* help_cmd = app.add_subcommand("help", "Print this help, or a command's: bbm help run");

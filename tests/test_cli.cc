@@ -92,6 +92,18 @@ TEST(Cli, BadLambdasIsExit2) {
   EXPECT_NE(r.err.find("--lambdas"), std::string::npos) << r.err;
 }
 
+// bbm transfer's subset options are checked before any solve: a bad value names the option.
+TEST(Cli, TransferBadSubsetIsExit2) {
+  for (const char* args : {"--packings hexagon", "--rows 10,x", "--rows 1", "--policies magic",
+                           "--scenes fixed_beam,nope"}) {
+    const Outcome r = cli(std::string("transfer ") + args);
+    EXPECT_EQ(r.code, 2) << args;
+    const std::string opt = std::string(args).substr(0, std::string(args).find(' '));
+    EXPECT_NE(r.err.find(opt), std::string::npos) << r.err;
+    EXPECT_EQ(r.out.find("DEM/FEM"), std::string::npos) << r.out;  // nothing solved
+  }
+}
+
 // run --json writes the DESIGN.md shape; nothing but the final file is left behind.
 TEST(Cli, RunWritesResultsJson) {
   const fs::path dir = fs::temp_directory_path() / ("bbm_run_" + std::to_string(::getpid()));
