@@ -46,13 +46,12 @@ std::vector<std::string> scene_metrics(const Scene& s) {
         break;
       case AnalyticKind::simply_supported:  // no m_end_knm: a cut through a plate's reactions
         m = {"uy_max_mm", "sx_max_mpa", "sx_min_mpa", "txy_abs_mpa", "uy_mid_mm",
-             "sx_mid_bottom_mpa", "sx_mid_top_mpa", "sx_mid_bottom_band_mpa",
-             "sx_mid_top_band_mpa", "v_quarter_kn", "m_mid_knm"};
+             "sx_mid_bottom_mpa", "sx_mid_top_mpa", "v_quarter_kn", "m_mid_knm"};
         break;
       default:
         m = {"uy_max_mm",      "sx_max_mpa",   "sx_min_mpa", "txy_abs_mpa",
-             "uy_mid_mm",      "sx_mid_bottom_mpa", "sx_mid_top_mpa", "sx_mid_bottom_band_mpa",
-             "sx_mid_top_band_mpa", "v_quarter_kn", "m_mid_knm", "m_end_knm"};
+             "uy_mid_mm",      "sx_mid_bottom_mpa", "sx_mid_top_mpa", "v_quarter_kn",
+             "m_mid_knm",      "m_end_knm"};
     }
   }
   const auto& all = paired_metric_names();
