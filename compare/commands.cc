@@ -496,8 +496,12 @@ int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
                     "the FEM asked at the DEM's particles and windows (compare_case); the "
                     "policies are chosen before each solve (cases/README.md, dem.calibration). "
                     "Deflection: midspan particle nearest the centre (cantilever: the tip, "
-                    "column: the top edge mean); fibres: 2 x 2-cell windows at the midspan "
-                    "top and bottom.\n\n" + md + "\nWall time " + fixed(wall, 1) + " s.\n");
+                    "column: the top edge mean); fibres: the midspan fibre bands, two cells "
+                    "wide and 1.5 row pitches deep from the top and bottom edges (dem/README.md, "
+                    "\"Windows\"), judged; the one-cell edge windows beside them, not judged "
+                    "(under the section policy they read 1 - delta/2 by construction). The "
+                    "reference: Q4 to 2e-5 on the deflection, the bands and the midspan moment."
+                    "\n\n" + md + "\nWall time " + fixed(wall, 1) + " s.\n");
   if (!o.quiet) out << md;
   out << "transfer: " << rows.size() << " ratios in " << fixed(wall, 1) << " s; table in " << dir
       << "/transfer.md, chart transfer.svg\n";

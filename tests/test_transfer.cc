@@ -90,3 +90,49 @@ TEST(TransferHeldBack, SectionPolicyOnScenesNotTunedOn) {
         }
       }
 }
+
+// The transfer summary's judgements, on rows set by hand (no solve): "within" and "monotone"
+// read each ratio's error bar and status. A step between sizes has a direction only when it
+// exceeds the two bars together; a ratio without a gateable verdict makes "within" undetermined.
+namespace {
+compare::TransferRow row(int rows, double ratio, double bar, bool converged = true) {
+  compare::TransferRow r;
+  r.scene = "beam";
+  r.metric = "uy_mid_mm";
+  r.packing = Packing::hexagonal;
+  r.policy = CalibrationPolicy::section;
+  r.rows = rows;
+  r.ratio = ratio;
+  r.verdict = converged ? Verdict::converged_within(bar)
+                        : Verdict::with_reason(Status::undetermined, "by hand");
+  return r;
+}
+std::string section_summary(const std::vector<compare::TransferRow>& rows) {
+  const std::string md = compare::transfer_md(rows);
+  const size_t at = md.find("| section |");
+  return at == std::string::npos ? std::string() : md.substr(at, md.find('\n', at) - at);
+}
+}  // namespace
+
+TEST(TransferSummary, JudgesWithTheErrorBars) {
+  // 0.990 -> 0.995 -> 0.9951: the last step (1e-4) is inside the bars (2 x 1e-4), so no
+  // direction is known there: not a turn, not monotone either: unresolved. All within 2 %.
+  std::string s = section_summary({row(10, 0.990, 1e-4), row(20, 0.995, 1e-4),
+                                   row(30, 0.9951, 1e-4)});
+  EXPECT_NE(s.find("| yes |"), std::string::npos) << s;
+  EXPECT_NE(s.find("0 of 1 (1 unresolved)"), std::string::npos) << s;
+  // The same with bars of 1e-5: every step resolved, one way: monotone.
+  s = section_summary({row(10, 0.990, 1e-5), row(20, 0.995, 1e-5), row(30, 0.9951, 1e-5)});
+  EXPECT_NE(s.find("1 of 1 |"), std::string::npos) << s;
+  // A resolved turn (up 5e-3, down 1e-3, bars 1e-5): not monotone.
+  s = section_summary({row(10, 0.990, 1e-5), row(20, 0.995, 1e-5), row(30, 0.994, 1e-5)});
+  EXPECT_NE(s.find("0 of 1 |"), std::string::npos) << s;
+  // 0.985 is within 2 % but not with a bar of 6e-3: undetermined, not yes.
+  s = section_summary({row(10, 0.985, 6e-3), row(20, 0.995, 1e-5)});
+  EXPECT_NE(s.find("undetermined (0 of 2"), std::string::npos) << s;
+  // A ratio without a converged reference: undetermined; one outside beyond its bar: no.
+  s = section_summary({row(10, 0.99, 1e-5), row(20, 0.995, 0, false)});
+  EXPECT_NE(s.find("undetermined (1 of 2 without a converged FEM)"), std::string::npos) << s;
+  s = section_summary({row(10, 0.97, 1e-5), row(20, 0.995, 0, false)});
+  EXPECT_NE(s.find("**no**"), std::string::npos) << s;
+}
