@@ -491,6 +491,9 @@ int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   write_file_atomic((fs::path(dir) / "transfer.csv").string(), transfer_csv(rows));
   write_file_atomic((fs::path(dir) / "transfer.svg").string(), transfer_svg(rows));
+  write_file_atomic((fs::path(dir) / "transfer_fibre_top.svg").string(), transfer_svg(rows, "top"));
+  write_file_atomic((fs::path(dir) / "transfer_fibre_bottom.svg").string(),
+                    transfer_svg(rows, "bottom"));
   write_file_atomic((fs::path(dir) / "transfer.md").string(),
                     "# Transfer table\n\nDEM/FEM against the converged FEM of the same body, "
                     "the FEM asked at the DEM's particles and windows (compare_case); the "
@@ -504,7 +507,7 @@ int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
                     "\n\n" + md + "\nWall time " + fixed(wall, 1) + " s.\n");
   if (!o.quiet) out << md;
   out << "transfer: " << rows.size() << " ratios in " << fixed(wall, 1) << " s; table in " << dir
-      << "/transfer.md, chart transfer.svg\n";
+      << "/transfer.md, charts transfer.svg, transfer_fibre_top.svg, transfer_fibre_bottom.svg\n";
   return 0;
 }
 

@@ -345,14 +345,23 @@ std::string transfer_md(const std::vector<TransferRow>& rows) {
 }
 
 std::string transfer_svg(const std::vector<TransferRow>& rows) {
+  return transfer_svg(rows, "deflection");
+}
+
+std::string transfer_svg(const std::vector<TransferRow>& rows, const std::string& what) {
+  const bool band = what != "deflection";
+  auto charted = [&](const TransferRow& r) {
+    return band ? r.metric == "sx_mid_" + what + "_band_mpa" : r.metric.rfind("uy_", 0) == 0;
+  };
+  const std::string title = band ? what + " fibre band DEM/FEM" : "deflection DEM/FEM";
   std::vector<std::string> scenes;
   for (const TransferRow& r : rows)
-    if (r.metric.rfind("uy_", 0) == 0 &&
-        std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end())
+    if (charted(r) && std::find(scenes.begin(), scenes.end(), r.scene) == scenes.end())
       scenes.push_back(r.scene);
   const int pw = 360, ph = 260, m = 45, cols = 3;
   const int nrow = (static_cast<int>(scenes.size()) + cols - 1) / cols;
-  const double ylo = 0.6, yhi = 1.1, xlo = std::log(4.0), xhi = std::log(50.0);
+  const double ylo = 0.6, yhi = band ? 1.4 : 1.1, xlo = std::log(4.0), xhi = std::log(50.0);
+  const double goal = band ? 0.05 : 0.02;  // the issue's goal, drawn dotted
   std::ostringstream o;
   o << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << cols * pw + 200 << "\" height=\""
     << nrow * ph + 30 << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
@@ -367,16 +376,16 @@ std::string transfer_svg(const std::vector<TransferRow>& rows) {
       return oy + ph - m - (v - ylo) / (yhi - ylo) * (ph - 2 * m);
     };
     o << "<text x=\"" << ox + m << "\" y=\"" << oy + 12 << "\" font-weight=\"bold\">" << scenes[p]
-      << ": deflection DEM/FEM</text>\n";
+      << ": " << title << "</text>\n";
     o << "<rect x=\"" << X(std::exp(xlo)) << "\" y=\"" << Y(yhi) << "\" width=\""
       << X(std::exp(xhi)) - X(std::exp(xlo)) << "\" height=\"" << Y(ylo) - Y(yhi)
       << "\" fill=\"none\" stroke=\"#888\"/>\n";
-    for (double v : {0.98, 1.02})
+    for (double v : {1 - goal, 1 + goal})
       o << "<line x1=\"" << X(std::exp(xlo)) << "\" x2=\"" << X(std::exp(xhi)) << "\" y1=\""
         << Y(v) << "\" y2=\"" << Y(v) << "\" stroke=\"#bbb\" stroke-dasharray=\"3,3\"/>\n";
     o << "<line x1=\"" << X(std::exp(xlo)) << "\" x2=\"" << X(std::exp(xhi)) << "\" y1=\"" << Y(1)
       << "\" y2=\"" << Y(1) << "\" stroke=\"#666\"/>\n";
-    for (double v : {0.6, 0.7, 0.8, 0.9, 1.0, 1.1})
+    for (double v = ylo; v <= yhi + 1e-9; v += 0.1)
       o << "<text x=\"" << X(std::exp(xlo)) - 30 << "\" y=\"" << Y(v) + 4 << "\">" << fx(v, 2)
         << "</text>\n";
     for (int n : {5, 10, 20, 40})
@@ -385,7 +394,7 @@ std::string transfer_svg(const std::vector<TransferRow>& rows) {
       << "\">rows across the depth</text>\n";
     std::map<std::pair<int, int>, std::vector<std::pair<int, double>>> lines;
     for (const TransferRow& r : rows)
-      if (r.scene == scenes[p] && r.metric.rfind("uy_", 0) == 0)
+      if (r.scene == scenes[p] && charted(r))
         lines[{static_cast<int>(r.policy), static_cast<int>(r.packing)}].push_back(
             {r.rows, r.ratio});
     for (auto& [k, pts] : lines) {
@@ -409,7 +418,8 @@ std::string transfer_svg(const std::vector<TransferRow>& rows) {
                                                          dashes[k] + "\"" : "")
       << "/><text x=\"" << lx + 36 << "\" y=\"" << 124 + 16 * k << "\">"
       << packing_name(static_cast<Packing>(k)) << "</text>\n";
-  o << "<text x=\"" << lx << "\" y=\"190\">dotted lines: 0.98, 1.02</text>\n</svg>\n";
+  o << "<text x=\"" << lx << "\" y=\"190\">dotted lines: " << fx(1 - goal, 2) << ", "
+    << fx(1 + goal, 2) << "</text>\n</svg>\n";
   return o.str();
 }
 

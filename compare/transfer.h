@@ -58,5 +58,8 @@ std::string transfer_csv(const std::vector<TransferRow>& rows);
 // An SVG chart: DEM/FEM of the deflection against rows, one panel per scene, one line per
 // policy and packing.
 std::string transfer_svg(const std::vector<TransferRow>& rows);
+// The same chart of another quantity: "deflection", or "top" / "bottom" (the midspan fibre
+// band's DEM/FEM).
+std::string transfer_svg(const std::vector<TransferRow>& rows, const std::string& what);
 
 }  // namespace bbm::compare
