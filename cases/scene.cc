@@ -159,6 +159,20 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.material.compressive_strength =
         m.optional_number("compressive_strength", positive, "> 0 [Pa]");
     s.material.shear_strength = m.optional_number("shear_strength", positive, "> 0 [Pa]");
+    if (m.has("stiffness")) {
+      const toml::node* n = m.get("stiffness");
+      const std::vector<double> c = m.numbers("stiffness", *n, 4, nullptr, "");
+      // Positive definite (the strain energy e^T C e > 0 for every e != 0): C66 > 0 for the
+      // shear block, and the 2 x 2 normal block's leading minor C11 and determinant
+      // C11 C22 - C12^2 (Sylvester's criterion; C22 > 0 follows).
+      if (!(c[0] > 0 && c[3] > 0 && c[0] * c[2] - c[1] * c[1] > 0))
+        m.fail("stiffness",
+               "[C11, C12, C22, C66] must be positive definite (C11 > 0, C66 > 0, "
+               "C11 C22 > C12^2; got [" + fmt(c[0]) + ", " + fmt(c[1]) + ", " + fmt(c[2]) +
+                   ", " + fmt(c[3]) + "])",
+               n);
+      s.material.stiffness = std::array<double, 4>{c[0], c[1], c[2], c[3]};
+    }
     m.finish();
   }
 
@@ -328,6 +342,10 @@ Scene parse_scene(const std::string& text, const std::string& file,
         r.choice<bool>("plane", false, {{"stress", false}, {"strain", true}});
     r.finish();
   }
+  if (s.material.stiffness && s.fem.plane_strain)
+    ctx.fail("material.stiffness",
+             "is the plane-stress stiffness; fem.plane = \"strain\" needs the 3D constants",
+             root.get("material") ? root.get("material")->as_table()->get("stiffness") : nullptr);
   {  // The FEM's first level must fit the budget (checked with the defaults too).
     const double first = fem_dofs_at(s, s.fem.degree, s.fem.first_level);
     if (first > static_cast<double>(s.fem.max_dofs))
@@ -343,6 +361,10 @@ Scene parse_scene(const std::string& text, const std::string& file,
        {"fixed_beam_uniform", AnalyticKind::fixed_beam_uniform},
        {"cantilever_end_load", AnalyticKind::cantilever_end_load},
        {"simply_supported", AnalyticKind::simply_supported}});
+  if (s.material.stiffness && s.analytic != AnalyticKind::none)
+    ctx.fail("analytic",
+             "the closed form is the isotropic material's (E, nu), not material.stiffness's",
+             root.get("analytic"));
   if (s.analytic == AnalyticKind::simply_supported)
     if (const std::string why = simple_beam_unsupported(s); !why.empty())
       ctx.fail("analytic", "simply_supported: " + why, root.get("analytic"));

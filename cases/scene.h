@@ -54,6 +54,11 @@ struct Material {
   std::optional<double> tensile_strength;  // allowable bond sigma [Pa] (eq. 7)
   std::optional<double> compressive_strength;  // allowable |sigma_min| [Pa]
   std::optional<double> shear_strength;    // allowable bond tau [Pa] (eq. 8)
+  // The FEM's plane-stress stiffness instead of E and nu, Voigt form with engineering shear,
+  // (sigma_xx, sigma_yy, tau_xy) = C (eps_xx, eps_yy, gamma_xy), orthotropic in the x, y axes:
+  // [C11, C12, C22, C66] [Pa]. Used by the FEM only (the DEM's bonds and calibration read E and
+  // nu): to solve the continuum a lattice homogenises to (cases/README.md).
+  std::optional<std::array<double, 4>> stiffness;
 };
 
 // A uniform load on one edge, stored as a line load [N/m]. A scene may give it as a total force

@@ -230,8 +230,9 @@ nlohmann::json fem_study_json(const Scene& s, const fem::Study& st) {
                       {"condition_estimate", finite_or_null(l.condition_estimate)}});
   nlohmann::json corners = nlohmann::json::array();
   for (const auto& c : st.corners)
-    corners.push_back({{"x", c.x}, {"y", c.y}, {"kind", "clamped-free"}, {"lambda", c.lambda},
-                       {"stress_exponent", c.lambda - 1.0}});
+    corners.push_back({{"x", c.x}, {"y", c.y}, {"kind", "clamped-free"},
+                       {"lambda", finite_or_null(c.lambda)},  // null: unknown (orthotropic)
+                       {"stress_exponent", finite_or_null(c.lambda - 1.0)}});
   return {{"metrics", metrics},
           {"dofs", st.finest.dofs},
           {"cells", st.finest.cells},

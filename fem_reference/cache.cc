@@ -122,6 +122,9 @@ std::string continuum_key(const Scene& s, const SolveOptions& o) {
   put(k, "b", s.geometry.thickness);
   put(k, "E", s.material.young);
   put(k, "nu", s.material.poisson);
+  // Absent from the isotropic keys, which stay as they were.
+  if (const auto& C = s.material.stiffness)
+    for (int i = 0; i < 4; ++i) put(k, ("C" + std::to_string(i)).c_str(), (*C)[i]);
   for (Edge e : kAllEdges) {
     k << "support." << edge_name(e) << '=' << support_name(s.support(e)) << ';';
     const EdgeLoad& l = s.load(e);

@@ -39,6 +39,14 @@
 //    bound in the reason) when it is not. The floor 1e-3 scale is the one below which compare/
 //    takes no ratio either (a value of that size is round-off of this scene, e.g. a deflection
 //    at a support).
+// 5. An unknown corner exponent (Corner::lambda NaN: a clamped-free corner or a plate end of a
+//    scene with an orthotropic material.stiffness, whose exponents corners.cc does not derive):
+//    a stress (point, disc average or extreme) is undetermined unless rule 1 holds, never
+//    singular and never bounded by a rate, since every stress rate above depends on lambda. A
+//    displacement or resultant is judged on the rates of the exponents that are known (the
+//    degree's, 2p, when none is), and its reason says the corner exponent is unknown: an observed
+//    order at the degree's rate bounds it as in rule 3; a corner-limited order falls below the
+//    range and reads undetermined.
 //
 // Admissible orders. With p the element degree and lambda the Williams exponent (INFINITY when
 // the scene has no singular corner), the energy-norm error goes as h^m, m = min(p, lambda)
@@ -133,8 +141,16 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
   m.kind = in.kind;
   const size_t n = in.values.size();
   double lambda = INFINITY;
-  for (const Corner& c : in.corners) lambda = std::min(lambda, c.lambda);
-  m.admissible = admissible_orders(in.kind, in.degree, lambda);
+  bool unknown_corner = false;  // rule 5 (std::min would drop a NaN silently)
+  for (const Corner& c : in.corners) {
+    if (std::isnan(c.lambda)) unknown_corner = true;
+    else lambda = std::min(lambda, c.lambda);
+  }
+  const bool stress = in.kind == MetricKind::point_stress ||
+                      in.kind == MetricKind::stress_average ||
+                      in.kind == MetricKind::stress_extreme;
+  m.admissible = unknown_corner && stress ? std::array<double, 2>{NAN, NAN}
+                                          : admissible_orders(in.kind, in.degree, lambda);
   auto h_at = [&](size_t k) { return k < in.h.size() ? in.h[k] : std::pow(0.5, in.levels[k]); };
   for (size_t k = 0; k < n; ++k) {
     ConvergenceRow row;
@@ -204,6 +220,12 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
     return m;
   }
   const std::string kind = kind_name(in.kind);
+  if (unknown_corner && stress) {
+    undetermined("the scene's corner exponent is unknown (an orthotropic material.stiffness: "
+                 "the Williams exponents are the isotropic material's), and a " + kind +
+                 "'s rate depends on it: no bound (changes " + num(d1) + ", " + num(d2) + ")");
+    return m;
+  }
   const bool one_sign = (d1 > 0) == (d2 > 0) && d1 != 0 && d2 != 0;
   const bool grows = one_sign && std::abs(d2) > std::abs(d1) && (d2 > 0) == (m.value > 0);
 
@@ -268,7 +290,9 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
 
   const std::string range = range_text(m.admissible);
   const std::string what = " for a " + kind + " (Q" + std::to_string(in.degree) +
-                           (std::isfinite(lambda) ? ", corner lambda " + num(lambda) : "") + ")";
+                           (std::isfinite(lambda) ? ", corner lambda " + num(lambda) : "") +
+                           (unknown_corner ? ", corner exponent unknown: the degree's rates" : "") +
+                           ")";
   if (!one_sign) {
     undetermined("the last two changes alternate in sign (" + num(d1) + ", " + num(d2) +
                  "): not in a monotone asymptotic range");
@@ -304,7 +328,8 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
   m.extrapolated = m.value + d2 / (std::pow(rho, p) - 1.0);
   const std::string ev = "order " + num(p) + " in " + range + ", bound |d| r/(1 - r) = " +
                          num(bound, 2) + " with r = " + num(rho, 3) + "^-" +
-                         num(m.admissible[0]);
+                         num(m.admissible[0]) +
+                         (unknown_corner ? " (corner exponent unknown: the degree's rates)" : "");
   if (bound <= allowed) {
     v = Verdict::converged_within(bound);
     v.location = where;

@@ -39,6 +39,12 @@
 // are bounded with lambda = 1/2. A point bearing (width 0) carries its reaction as a point force:
 // Flamant's solution, stresses ~ 1/r and displacements ~ ln r, lambda = 0 (the displacement
 // next to it does not converge at all).
+//
+// All of the above is for the isotropic material. With an orthotropic material.stiffness the
+// corner exponents are other roots (of the Stroh/Lekhnitskii eigen-problem), not derived here:
+// its clamped-free corners and plate ends are listed with lambda = NaN, "unknown", and the
+// verdicts say so (convergence.cc, rule 5). A point force keeps lambda = 0: stresses ~ P / r by
+// dimensions in any homogeneous linear material.
 #include <cmath>
 
 #include "fem_reference/fem.h"
@@ -91,10 +97,11 @@ std::vector<Corner> singular_corners(const Scene& s, bool plane_strain) {
                         {W, 0, Edge::right, Edge::bottom},
                         {0, H, Edge::left, Edge::top},
                         {W, H, Edge::right, Edge::top}};
+  const bool orthotropic = s.material.stiffness.has_value();
   const double lambda =
-      williams_clamped_free(kolosov_kappa(s.material.poisson, plane_strain));
+      orthotropic ? NAN : williams_clamped_free(kolosov_kappa(s.material.poisson, plane_strain));
   std::vector<Corner> out;
-  if (lambda < 1.0)
+  if (orthotropic || lambda < 1.0)
     for (const C& c : corners)
       if ((clamped(c.a) && free_edge(c.b)) || (clamped(c.b) && free_edge(c.a)))
         out.push_back({c.x, c.y, lambda});
@@ -114,7 +121,7 @@ std::vector<Corner> singular_corners(const Scene& s, bool plane_strain) {
     } else {
       for (double t : {b.lo(), b.hi()}) {
         Corner c = at(t);
-        c.lambda = 0.5;
+        c.lambda = orthotropic ? NAN : 0.5;
         out.push_back(c);
       }
     }

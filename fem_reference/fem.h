@@ -168,7 +168,7 @@ double clamped_free_equation(double lambda, double kappa, double alpha);
 double williams_clamped_free(double kappa, double alpha = M_PI / 2);
 struct Corner {
   double x = 0, y = 0;
-  double lambda = 1;  // Williams exponent: sigma ~ r^(lambda - 1)
+  double lambda = 1;  // Williams exponent: sigma ~ r^(lambda - 1); NaN: unknown (orthotropic)
 };
 // The scene's singular corners (clamped-free, for the scene's nu and the given plane).
 std::vector<Corner> singular_corners(const Scene& s, bool plane_strain);

@@ -88,19 +88,46 @@ int world_size() {
   return n;
 }
 
+// The constitutive law: isotropic (Lame constants, from E and nu) or the scene's orthotropic
+// plane stiffness material.stiffness = [C11, C12, C22, C66] (Voigt, engineering shear gamma =
+// 2 eps_xy). The isotropic path keeps the Lame form, so a scene without the key assembles the
+// same floating-point operations as before it existed. For isotropic C (C11 = C22 = lambda +
+// 2 mu, C12 = lambda, C66 = mu) the two forms agree in exact arithmetic:
+//   e^T C e' = (lambda + 2 mu)(exx exx' + eyy eyy') + lambda (exx eyy' + eyy exx')
+//              + mu (2 exy)(2 exy') = lambda tr e tr e' + 2 mu e : e'.
+struct Law {
+  Lame lame;
+  std::optional<std::array<double, 4>> C;
+  // a(e, e') = sigma(e) : e', the bilinear form's integrand.
+  double energy(const SymmetricTensor<2, dim>& a, const SymmetricTensor<2, dim>& b) const {
+    if (!C) return lame.lambda * trace(a) * trace(b) + 2 * lame.mu * (a * b);
+    const auto& c = *C;
+    return c[0] * a[0][0] * b[0][0] + c[1] * (a[0][0] * b[1][1] + a[1][1] * b[0][0]) +
+           c[2] * a[1][1] * b[1][1] + c[3] * (2 * a[0][1]) * (2 * b[0][1]);
+  }
+  // sigma_xx, sigma_yy, tau_xy from the strain.
+  std::array<double, 3> stress(double exx, double eyy, double exy) const {
+    if (!C) {
+      const double tr = exx + eyy;
+      return {lame.lambda * tr + 2 * lame.mu * exx, lame.lambda * tr + 2 * lame.mu * eyy,
+              2 * lame.mu * exy};
+    }
+    const auto& c = *C;
+    return {c[0] * exx + c[1] * eyy, c[1] * exx + c[2] * eyy, c[3] * 2 * exy};
+  }
+};
+
 // sigma_xx, sigma_yy, tau_xy and von Mises (plane stress) from the displacement gradient,
 // at every output point: what ParaView shows beside the DEM's particle stresses.
 class StressPostprocessor : public DataPostprocessor<dim> {
  public:
-  explicit StressPostprocessor(Lame l) : l_(l) {}
+  explicit StressPostprocessor(Law l) : l_(l) {}
   void evaluate_vector_field(const DataPostprocessorInputs::Vector<dim>& in,
                              std::vector<Vector<double>>& out) const override {
     for (unsigned int q = 0; q < in.solution_gradients.size(); ++q) {
       const auto& g = in.solution_gradients[q];
       const double exx = g[0][0], eyy = g[1][1], exy = 0.5 * (g[0][1] + g[1][0]);
-      const double tr = exx + eyy;
-      const double sxx = l_.lambda * tr + 2 * l_.mu * exx, syy = l_.lambda * tr + 2 * l_.mu * eyy,
-                   sxy = 2 * l_.mu * exy;
+      const auto [sxx, syy, sxy] = l_.stress(exx, eyy, exy);
       out[q](0) = sxx;
       out[q](1) = syy;
       out[q](2) = sxy;
@@ -118,7 +145,7 @@ class StressPostprocessor : public DataPostprocessor<dim> {
   UpdateFlags get_needed_update_flags() const override { return update_gradients; }
 
  private:
-  Lame l_;
+  Law l_;
 };
 
 // Base mesh: the rectangle in about-square cells, one across the shorter side, with mesh lines
@@ -146,7 +173,7 @@ ComponentMask support_mask(const FESystem<dim>& fe, SupportKind k) {
 // Cell-local contributions shared by both paths: stiffness, edge tractions.
 struct LocalAssembler {
   const FESystem<dim>& fe;
-  Lame lame;
+  Law law;
   const Scene& scene;
   QGauss<dim> quad;
   QGauss<dim - 1> face_quad;
@@ -156,9 +183,9 @@ struct LocalAssembler {
   Vector<double> fe_rhs;
   const FEValuesExtractors::Vector disp{0};
 
-  LocalAssembler(const FESystem<dim>& fe_, Lame l, const Scene& s)
+  LocalAssembler(const FESystem<dim>& fe_, Law l, const Scene& s)
       : fe(fe_),
-        lame(l),
+        law(l),
         scene(s),
         quad(fe_.degree + 1),
         face_quad(fe_.degree + 1),
@@ -177,11 +204,10 @@ struct LocalAssembler {
       const double JxW = fv.JxW(q);
       for (unsigned i = 0; i < n; ++i) {
         const SymmetricTensor<2, dim> ei = fv[disp].symmetric_gradient(i, q);
-        const double di = trace(ei);
         for (unsigned j = i; j < n; ++j) {
           const SymmetricTensor<2, dim> ej = fv[disp].symmetric_gradient(j, q);
-          // a(u, v) = lambda div u div v + 2 mu eps(u) : eps(v)
-          Ke(i, j) += (lame.lambda * di * trace(ej) + 2 * lame.mu * (ei * ej)) * JxW;
+          // a(u, v) = lambda div u div v + 2 mu eps(u) : eps(v), or eps(v)^T C eps(u)
+          Ke(i, j) += law.energy(ei, ej) * JxW;
         }
       }
     }
@@ -207,7 +233,7 @@ struct LocalAssembler {
 
 // Fill the CellField of every cell the caller owns: u and sigma at the (p+1)^2 Gauss points.
 template <class DH, class Vec>
-void extract(const DH& dh, const FESystem<dim>& fe, Lame lame, const Vec& u,
+void extract(const DH& dh, const FESystem<dim>& fe, const Law& law, const Vec& u,
              CellField& field) {
   const int p = fe.degree, n = p + 1;
   QGauss<1> q1(n);
@@ -229,11 +255,8 @@ void extract(const DH& dh, const FESystem<dim>& fe, Lame lame, const Vec& u,
     const size_t base = field.values.size();
     field.values.resize(base + kComponents * n * n);
     for (unsigned q = 0; q < q2.size(); ++q) {
-      const double tr = trace(eps[q]);
-      const double s[kComponents] = {val[q][0], val[q][1],
-                                     lame.lambda * tr + 2 * lame.mu * eps[q][0][0],
-                                     lame.lambda * tr + 2 * lame.mu * eps[q][1][1],
-                                     2 * lame.mu * eps[q][0][1]};
+      const auto sig = law.stress(eps[q][0][0], eps[q][1][1], eps[q][0][1]);
+      const double s[kComponents] = {val[q][0], val[q][1], sig[0], sig[1], sig[2]};
       for (int c = 0; c < kComponents; ++c) field.values[base + c * n * n + q] = s[c];
     }
   }
@@ -372,7 +395,7 @@ void commit(const std::string& tmp, const std::string& path) {
 struct Solver::Impl {
   const Scene& scene;
   SolveOptions opt;
-  Lame lame_c;
+  Law lame_c;  // the constitutive law (Lame constants or material.stiffness)
   FESystem<dim> fe;
   int level = 0;
   bool parallel = false;
@@ -387,7 +410,7 @@ struct Solver::Impl {
   Impl(const Scene& s, const SolveOptions& o)
       : scene(s),
         opt(o),
-        lame_c(lame(s.material.young, s.material.poisson, o.plane_strain)),
+        lame_c{lame(s.material.young, s.material.poisson, o.plane_strain), s.material.stiffness},
         fe(FE_Q<dim>(o.degree), dim) {
     parallel = world_size() > 1;
     if (parallel) {

@@ -75,6 +75,15 @@ TEST(Scene, ValuesDefaultsAndTotalForce) {
   EXPECT_EQ(s.fem.degree, 2);
 }
 
+// material.stiffness is read as given, [C11, C12, C22, C66] in Pa, and is absent by default.
+TEST(Scene, OrthotropicStiffnessIsReadAsGiven) {
+  EXPECT_FALSE(parse_scene(kBase, "t.toml").material.stiffness.has_value());
+  const Scene s = parse_scene(
+      kBase, "t.toml", {parse_override("material.stiffness=[3.1e10, 5.6e9, 3.0e10, 1.2e10]")});
+  ASSERT_TRUE(s.material.stiffness.has_value());
+  EXPECT_EQ(*s.material.stiffness, (std::array<double, 4>{3.1e10, 5.6e9, 3.0e10, 1.2e10}));
+}
+
 TEST(Scene, LambdaList) {
   const Scene s = parse_scene(edit("lambda", "lambda = [1.0, 0.5]"), "t.toml");
   EXPECT_EQ(s.dem.lambdas, (std::vector<double>{1.0, 0.5}));
@@ -167,6 +176,25 @@ static std::vector<Bad> bad_cases() {
       {"bond modulus beside the section policy",
        edit("lambda", "calibration = \"section\"\nbond_young = 5e10"), {},
        "dem\\.bond_young: dem\\.calibration = \"section\" chooses the bond modulus"},
+      {"stiffness of the wrong length",
+       edit("young", "young = 30e9\nstiffness = [3e10, 0.0, 3e10]"), {},
+       "^bad\\.toml:\\d+: material\\.stiffness: expected 4 numbers, got 3"},
+      // [1, 2, 1, 1]: C11 C22 - C12^2 = 1 - 4 < 0, e = (1, -1, 0) has energy 1 - 4 + 1 < 0.
+      {"stiffness not positive definite",
+       edit("young", "young = 30e9\nstiffness = [1e10, 2e10, 1e10, 1e10]"), {},
+       "^bad\\.toml:\\d+: material\\.stiffness: \\[C11, C12, C22, C66\\] must be positive "
+       "definite"},
+      {"stiffness with a zero shear modulus",
+       edit("young", "young = 30e9\nstiffness = [3e10, 0.0, 3e10, 0.0]"), {},
+       "material\\.stiffness: \\[C11, C12, C22, C66\\] must be positive definite"},
+      {"stiffness in plane strain",
+       edit("young", "young = 30e9\nstiffness = [3e10, 0.0, 3e10, 1.2e10]"),
+       {parse_override("fem.plane=strain")},
+       "material\\.stiffness: is the plane-stress stiffness; fem\\.plane = \"strain\" needs"},
+      {"stiffness beside a closed form",
+       "analytic = \"axial\"\n" +
+           edit("young", "young = 30e9\nstiffness = [3e10, 0.0, 3e10, 1.2e10]"),
+       {}, "analytic: the closed form is the isotropic material's"},
       {"beta < 0", kBase + "beta = -1e-6\n", {}, "dem\\.beta: must be >= 0"},
       {"alpha and damping_ratio", kBase + "alpha = 10.0\ndamping_ratio = 0.5\n", {},
        "dem\\.damping_ratio: give dem\\.alpha or dem\\.damping_ratio, not both"},

@@ -52,7 +52,9 @@ std::string held_back(int which, const char* packing, double spacing) {
 // held to it on the loaded (top) fibre: its lattice is a cubic continuum with nu = 0 (E_x and G
 // matched, E at 45 degrees and nu not: dem/README.md), and the stress near the loaded edge of a
 // short clamped body is two-dimensional; it reads 0.94-0.95 there (README, "Calibration that
-// transfers"), which the test prints.
+// transfers"), which the test prints. Against the FEM given the lattice's own cubic stiffness
+// (material.stiffness) it reads 0.996 / 1.000 at 10 / 20 rows (dem/README.md, "What the square
+// packings cannot do").
 //
 // The hexagonal packing used to be held to a weaker bound here, (1 - n_c r / L)^4 x 0.98: its
 // odd rows' end discs, a radius inside the wall, were held there, so half the rows were clamped

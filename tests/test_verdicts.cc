@@ -260,6 +260,49 @@ TEST(Williams, SingularCornersOfSupports) {
   EXPECT_NEAR(singular_corners(fb, true)[0].lambda, williams_clamped_free(2.0), 1e-12);
 }
 
+// An orthotropic material.stiffness: the clamped-free corners are still listed (where the
+// Williams exponent would be), with lambda unknown (NaN), since corners.cc derives the isotropic
+// exponent only.
+TEST(Williams, OrthotropicStiffnessMakesTheExponentUnknown) {
+  Scene fb = test::fixed_beam_scene();
+  fb.material.stiffness = std::array<double, 4>{30e9, 0.0, 30e9, 12e9};
+  const auto c = singular_corners(fb, false);
+  ASSERT_EQ(c.size(), 4u);
+  for (const Corner& k : c) EXPECT_TRUE(std::isnan(k.lambda));
+}
+
+// Rule 5 of convergence.cc: with an unknown corner exponent no stress is bounded by a rate and
+// none is singular, while a displacement converging at the degree's rate (Q2: 2p = 4, changes
+// shrinking 16-fold per level, in [3.7, 4.3]) is bounded as without a corner:
+// |d2| r / (1 - r), r = 2^-3.7.
+TEST(Verdicts, UnknownCornerExponentBoundsNoStress) {
+  std::vector<double> conv, grow;
+  for (int k = 0; k < 6; ++k) {
+    conv.push_back(1.0 + 0.01 * std::pow(16.0, -k));
+    grow.push_back(1.0 + 0.01 * std::pow(2.0, 0.22 * k));  // as the isotropic corner's extreme
+  }
+  const Corner unknown{0.0, 0.0, NAN};
+  for (MetricKind k : {MetricKind::point_stress, MetricKind::stress_average,
+                       MetricKind::stress_extreme}) {
+    ConvergenceInput in = study_of(conv, k);
+    in.corners = {unknown};
+    const ConvergedMetric m = analyse_convergence(in);
+    EXPECT_EQ(m.verdict.status, Status::undetermined) << kind_name(k);
+    EXPECT_NE(m.verdict.reason.find("corner exponent is unknown"), std::string::npos);
+  }
+  ConvergenceInput g = study_of(grow, MetricKind::stress_extreme);
+  for (size_t i = 0; i < g.values.size(); ++i) g.where.push_back(Location{0.0, 0.0});
+  g.corners = {unknown};
+  EXPECT_EQ(analyse_convergence(g).verdict.status, Status::undetermined);
+  ConvergenceInput d = study_of(conv, MetricKind::displacement);
+  d.corners = {unknown};
+  const ConvergedMetric m = analyse_convergence(d);
+  EXPECT_EQ(m.verdict.status, Status::converged);
+  const double d2 = conv[5] - conv[4], r = std::pow(2.0, -3.7);
+  EXPECT_NEAR(m.bound, std::abs(d2) * r / (1 - r), 1e-12 * std::abs(d2));
+  EXPECT_NE(m.verdict.reason.find("corner exponent unknown"), std::string::npos);
+}
+
 namespace {
 
 // Q2 cells of size 1 on [0, 3] x [0, 2] holding a field in equilibrium with a load q (down) on
