@@ -9,6 +9,7 @@
 
 #include "compare/compare.h"
 #include "compare/transfer.h"
+#include "dem/homogenise.h"
 #include "dem/policy.h"
 
 using namespace bbm;
@@ -91,4 +92,47 @@ TEST(TransferHeldBack, SectionPolicyOnScenesNotTunedOn) {
             EXPECT_NEAR(c.ratios.at(f), 1.0, 0.05) << f;
         }
       }
+}
+
+// The square packings' loaded fibre against their own continuum. The section policy matches
+// E_x and G of the homogenised lattice to the material's (dem/homogenise.h), not its whole
+// tensor: the square lattices are cubic (C22 = C11) with nu_xy = C12 / C22 not the material's.
+// Given that tensor (material.stiffness, read from dem::match_lattice, not typed in) the FEM
+// solves the continuum the DEM discretises, and the held-back clamped beam L/h = 4 at 10 rows
+// is held to the goal of issue 15 on it: the deflection within 2 %, both fibre bands within
+// 5 %, the top band included (0.94 against the isotropic FEM, TransferHeldBack above). The FEM's
+// verdicts are undetermined by design here (the corner exponent of the orthotropic material is
+// not derived: convergence.cc, rule 5), so what the test asserts about the FEM's own error is
+// observed, not bounded: the last level's change is below 1e-4 of each value, 500 times inside
+// the 5 % it is judged against.
+TEST(TransferHeldBack, SquarePackingsMatchTheirOwnContinuum) {
+  for (const char* pk : {"square", "square_centered"}) {
+    Scene s = parse_scene(held_back(1, pk, 0.1), "held_back.toml");
+    s.fem.refinements = 5;  // Q4, 132k DOFs: the bands' changes are below 1e-4 there
+    dem::resolve_calibration(s, "");
+    const dem::LatticeMatch lm = dem::match_lattice(s);
+    const dem::LatticeConstants& L = lm.lattice;
+    // What the policy matched: E_x = E (E_b = E / E_x(lambda), exact up to round-off) and
+    // G = E / (2 (1 + nu)) = 12 GPa (lambda bisected to 1e-14, so G / E to about 1e-13; 1e-9
+    // leaves room for round-off); the tensor is cubic by the square lattices' symmetry.
+    ASSERT_NEAR(L.Ex() / 30e9, 1.0, 1e-9);
+    ASSERT_NEAR(L.G() / 12e9, 1.0, 1e-9);
+    ASSERT_NEAR(L.C22 / L.C11, 1.0, 1e-12);
+    s.material.stiffness = std::array<double, 4>{L.C11, L.C12, L.C22, L.C66};
+    compare::CompareOptions co;
+    const compare::CaseComparison c = compare::compare_case(s, s.dem.lambda(), co);
+    SCOPED_TRACE(std::string(pk));
+    for (const char* f : {"uy_mid_mm", "sx_mid_top_band_mpa", "sx_mid_bottom_band_mpa"}) {
+      ASSERT_TRUE(c.ratios.count(f)) << f;
+      const fem::ConvergedMetric& m = c.fem.metrics.at(f);
+      ASSERT_GE(m.rows.size(), 3u) << f;
+      const double last = std::abs(m.rows.back().change / m.value);
+      std::printf("  clamped_beam_4 %s 10 rows, against the lattice's C = [%.5g, %.5g, %.5g, "
+                  "%.5g] GPa: %s DEM/FEM %.4f (FEM last change %.1e relative, %s)\n",
+                  pk, L.C11 * 1e-9, L.C12 * 1e-9, L.C22 * 1e-9, L.C66 * 1e-9, f, c.ratios.at(f),
+                  last, status_name(m.verdict.status));
+      EXPECT_LT(last, 1e-4) << f;
+      EXPECT_NEAR(c.ratios.at(f), 1.0, std::string(f) == "uy_mid_mm" ? 0.02 : 0.05) << f;
+    }
+  }
 }
