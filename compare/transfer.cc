@@ -276,7 +276,7 @@ std::string transfer_md(const std::vector<TransferRow>& rows) {
       << " | " << where(worst_f) << " | "
       << within(judged_f, 0.05) << " | " << where(worst_1) << " |\n";
   }
-  // The fibre bands by packing: the square lattices are cubic continua (nu 0 and 0.16, E at
+  // The fibre bands by packing: the square lattices are cubic continua (nu 0 and 0.18, E at
   // 45 degrees not E), the hexagonal one is isotropic (dem/README.md, "Calibration policies").
   std::set<Packing> packs;
   for (const TransferRow& r : rows) packs.insert(r.packing);
