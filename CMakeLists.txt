@@ -52,12 +52,30 @@ target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
 add_library(bbm_dem dem/packing.cc dem/model.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc dem/explicit.cc
   dem/vtk_output.cc dem/run.cc
   dem/stress.cc dem/diagnostics.cc dem/spd_factor.cc
-  dem/homogenise.cc dem/policy.cc dem/blocks.cc)
+  dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc)
 # cholmod: the static solve's and the spectrum's supernodal Cholesky (dem/spd_factor.h).
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 target_include_directories(bbm_dem SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
 target_link_libraries(bbm_dem PUBLIC bbm_scene Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE cholmod ${CMAKE_DL_LIBS})
+# libbbm_dem_amg.so: the multigrid preconditioner of dem.static_solver = "amg" (Trilinos ML,
+# Epetra, MPI), dlopen()ed by the first such solve (dem/static_amg.h), never linked: a DEM
+# command without the option loads none of it.
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_path(TRILINOS_ML_INCLUDE_DIR ml_MultiLevelPreconditioner.h PATH_SUFFIXES trilinos REQUIRED)
+foreach(lib trilinos_ml trilinos_epetra trilinos_epetraext trilinos_teuchosparameterlist trilinos_teuchoscore
+    trilinos_teuchoscomm)
+  find_library(BBM_LIB_${lib} ${lib} REQUIRED)
+  list(APPEND BBM_AMG_LIBS ${BBM_LIB_${lib}})
+endforeach()
+add_library(bbm_dem_amg SHARED dem/amg_ml.cc)
+set_target_properties(bbm_dem_amg PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+target_include_directories(bbm_dem_amg PRIVATE ${CMAKE_SOURCE_DIR})
+target_include_directories(bbm_dem_amg SYSTEM PRIVATE ${TRILINOS_ML_INCLUDE_DIR})
+target_link_libraries(bbm_dem_amg PRIVATE ${BBM_AMG_LIBS} MPI::MPI_CXX)
+target_compile_options(bbm_dem_amg PRIVATE -Wno-unused-parameter)
+target_compile_definitions(bbm_dem PRIVATE BBM_DEM_AMG_LIBRARY="$<TARGET_FILE:bbm_dem_amg>")
+add_dependencies(bbm_dem bbm_dem_amg)
 
 # fem_reference: deal.II plane elasticity. deal.II headers only in fem_reference/*.cc.
 # Three pieces, so that a command that needs no FEM loads none of its stack (deal.II, Trilinos,

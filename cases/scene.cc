@@ -63,6 +63,10 @@ const char* dem_solver_name(DemSolver s) {
   return s == DemSolver::static_solve ? "static" : "explicit";
 }
 
+const char* dem_static_solver_name(DemStaticSolver s) {
+  return s == DemStaticSolver::direct ? "direct" : "amg";
+}
+
 double estimated_particles(const Scene& s) {
   // (W/s + 1)(H/s + 1) discs, about twice that with the centre discs, 2/sqrt(3) times that in
   // hexagonal rows.
@@ -262,6 +266,9 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.dem.solver = d.choice<DemSolver>(
         "solver", DemSolver::static_solve,
         {{"static", DemSolver::static_solve}, {"explicit", DemSolver::explicit_dynamics}});
+    s.dem.static_solver = d.choice<DemStaticSolver>(
+        "static_solver", DemStaticSolver::direct,
+        {{"direct", DemStaticSolver::direct}, {"amg", DemStaticSolver::amg}});
     s.dem.bond_tolerance = d.number(
         "bond_tolerance", 0.02, [](double v) { return v >= 0.0 && v <= 0.2; }, "in [0, 0.2]");
     s.dem.small_radius = d.number(
@@ -296,6 +303,13 @@ Scene parse_scene(const std::string& text, const std::string& file,
           d.fail("solver", "explicit dynamics cannot take the rotating bearing plate "
                            "supports.bearing[" + std::to_string(k) + "] (use \"static\", a "
                            "point support or a fixed plate)");
+    // The iterative solve takes held DOFs only (dem/static_amg.h): a rotating plate's ties
+    // would make its matrix T^T K T, with other blocks than the particles' 3 x 3.
+    if (s.dem.static_solver == DemStaticSolver::amg)
+      for (size_t k = 0; k < s.bearings.size(); ++k)
+        if (!s.bearings[k].point() && s.bearings[k].holds != SupportKind::fixed)
+          d.fail("static_solver", "\"amg\" cannot take the rotating bearing plate "
+                                  "supports.bearing[" + std::to_string(k) + "] (use \"direct\")");
     // Refuse a packing beyond the budget before anything is allocated.
     const double est = estimated_particles(s);
     if (est > static_cast<double>(s.dem.max_particles))

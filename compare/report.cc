@@ -106,6 +106,8 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
               {"displacement_verdict", verdict_json(run.displacement)},
               {"force_verdict", verdict_json(run.force)}};
   if (run.failed()) j["dem"]["failure"] = run.failure;
+  if (s.dem.solver == DemSolver::static_solve)
+    j["dem"]["static_solver"] = dem_static_solver_name(s.dem.static_solver);
   if (std::isfinite(run.backward_error)) j["dem"]["backward_error"] = run.backward_error;
   if (run.explicit_details) {
     const dem::ExplicitRun& e = *run.explicit_details;

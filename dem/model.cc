@@ -10,6 +10,7 @@
 #include "dem/beam.h"
 #include "dem/metrics.h"
 #include "dem/spd_factor.h"
+#include "dem/static_amg.h"
 #include "dem/supports.h"
 
 namespace bbm::dem {
@@ -155,6 +156,7 @@ Model build_model(Particles particles, const BondList& list, const Scene& scene,
   m.lambda = lambda;
   m.density = scene.material.density;
   m.material = scene.material;
+  m.static_solver = scene.dem.static_solver;
   const Particles& p = m.particles;
   const int n = p.size();
 
@@ -499,6 +501,7 @@ Eigen::VectorXd solve_static_tied(const Model& m, StaticSolveInfo* info) {
 }  // namespace
 
 Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info, bool estimate_condition) {
+  if (m.static_solver == DemStaticSolver::amg) return solve_static_amg(m, info);
   if (!m.ties.empty()) return solve_static_tied(m, info);  // no condition estimate with ties
   const int n = m.dofs();
   std::vector<int> reduced(n, -1);

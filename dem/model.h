@@ -69,6 +69,7 @@ struct Model {
   Geometry body;                     // the scene's rectangle
   std::array<SupportKind, 4> supports{};  // by edge
   Tiles tiles;                       // power cells of the particles (dem/stress.h)
+  DemStaticSolver static_solver = DemStaticSolver::direct;  // scene.dem.static_solver
 
   int dofs() const { return 3 * particles.size(); }
 };
@@ -119,7 +120,8 @@ struct Result {
   int particles = 0, bond_count = 0;
 };
 
-// Static equilibrium K u = f with supports eliminated (CHOLMOD supernodal LL^T, dem/spd_factor.h); with ties, of
+// Static equilibrium K u = f with supports eliminated (CHOLMOD supernodal LL^T, dem/spd_factor.h,
+// or, for m.static_solver = amg, PCG with a multigrid preconditioner, dem/static_amg.h); with ties, of
 // T^T K T x = T^T f, u = T x, where T maps the free DOFs to all (a slave is c times its master).
 // What the solve leaves to judge it by (the solver-limits study, compare/failure_solver.cc):
 // the normwise backward error eta = |f - K x| / (|K| |x| + |f|) (infinity norms) after the
@@ -127,8 +129,15 @@ struct Result {
 // solve, to first order), and, when asked, an estimate of cond(K) in the 2-norm: the Gershgorin
 // bound on lambda_max over lambda_min from inverse iteration with the factor (from above, so the
 // estimate is low by at most that iteration's error).
+// The iterative solve (dem/static_amg.h) leaves refinement_change and condition_estimate NaN
+// and says instead: its PCG iterations (and the point-compliance solve's), the multigrid's
+// levels, the relative energy-norm error estimate eps_k, and the relative displacement error bar
+// (max norm, as refinement_change) it stopped with; setup (assembly, hierarchy) and iteration
+// seconds.
 struct StaticSolveInfo {
   double backward_error = NAN, refinement_change = NAN, condition_estimate = NAN;
+  int iterations = 0, dual_iterations = 0, levels = 0;
+  double energy_error = NAN, iterative_error = NAN, setup_s = NAN, iterate_s = NAN;
 };
 Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info = nullptr,
                              bool estimate_condition = false);

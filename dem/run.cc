@@ -83,17 +83,34 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
     double umax = 0;
     for (int k = 0; k < run.model.dofs(); ++k)
       if (k % 3 != 2) umax = std::max(umax, std::abs(u[k]));
-    const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
-    run.displacement = Verdict::exact_value(rel * umax);
-    run.displacement.reason = "direct solve (CHOLMOD supernodal LL^T), relative residual " +
-                              short_number(run.backward_error) +
-                              (std::isfinite(info.refinement_change)
-                                   ? ", error to round-off: the refinement step changed x by " +
-                                         short_number(info.refinement_change) + " relative"
-                                   : "");
-    run.force = run.displacement;
-    run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
-    run.force.reason += " (for forces and stresses error_estimate is that relative change)";
+    if (run.model.static_solver == DemStaticSolver::amg) {
+      // Converged, not exact: the iteration stopped at a relative energy error estimate of 1e-10
+      // (dem/static_amg.h); the bar is the larger of that, the last iterations' change and the
+      // bound at the largest displacement through its point compliance.
+      const double rel = info.iterative_error;
+      run.displacement = Verdict::converged_within(rel * umax);
+      run.displacement.reason =
+          "PCG + smoothed-aggregation multigrid (Trilinos ML, " + std::to_string(info.levels) +
+          " levels), " + std::to_string(info.iterations) + " iterations; relative error " +
+          short_number(rel) + " (energy-norm estimate " + short_number(info.energy_error) +
+          ", bounded at the largest displacement through its point compliance)";
+      run.force = run.displacement;
+      run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
+      run.force.reason += " (for forces and stresses error_estimate is that relative error: an "
+                          "estimate, not a bound)";
+    } else {
+      const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
+      run.displacement = Verdict::exact_value(rel * umax);
+      run.displacement.reason = "direct solve (CHOLMOD supernodal LL^T), relative residual " +
+                                short_number(run.backward_error) +
+                                (std::isfinite(info.refinement_change)
+                                     ? ", error to round-off: the refinement step changed x by " +
+                                           short_number(info.refinement_change) + " relative"
+                                     : "");
+      run.force = run.displacement;
+      run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
+      run.force.reason += " (for forces and stresses error_estimate is that relative change)";
+    }
     run.result.wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   } else {

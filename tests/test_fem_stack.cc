@@ -52,8 +52,23 @@ TEST(FemStack, DemOnlyCommandsLoadNoFemStack) {
     EXPECT_FALSE(loads(t, "libbbm_fem")) << args;
     EXPECT_FALSE(loads(t, "libdeal")) << args;
     EXPECT_FALSE(loads(t, "libmpi")) << args;
+    EXPECT_FALSE(loads(t, "libbbm_dem_amg")) << args;  // the direct static solve's default
+    EXPECT_FALSE(loads(t, "libtrilinos_ml")) << args;
     EXPECT_TRUE(loads(t, "libc.so")) << "the trace itself works: " << args;
   }
+}
+
+// dem.static_solver = "amg" loads the multigrid library (and through it ML and MPI) on its
+// solve, still without the FEM's library or deal.II.
+TEST(FemStack, AmgStaticSolveLoadsItsOwnLibraryOnly) {
+  const fs::path out = bbm::test::fresh_dir("bbm_stack_amg_");
+  const Traced t = traced("run " + kScene + " --only dem --quiet --set dem.static_solver=amg --out " +
+                          out.string());
+  EXPECT_EQ(t.code, 0) << t.loader.substr(0, 2000);
+  EXPECT_TRUE(loads(t, "libbbm_dem_amg.so"));
+  EXPECT_TRUE(loads(t, "libtrilinos_ml"));
+  EXPECT_FALSE(loads(t, "libbbm_fem"));
+  EXPECT_FALSE(loads(t, "libdeal"));
 }
 
 // The control: a run with the FEM does load it (through dlopen, on its first solve), and its

@@ -231,6 +231,9 @@ TEST(Bearing, BadInputNamesTheEntry) {
       {head + b0 + b1 + kUniform + "[dem]\npacking = \"square\"\nspacing = 0.06\nlambda = 1\n"
                                     "solver = \"explicit\"\n",
        "dem.solver: explicit dynamics cannot take the rotating bearing plate supports.bearing[0]"},
+      {head + b0 + b1 + kUniform + "[dem]\npacking = \"square\"\nspacing = 0.06\nlambda = 1\n"
+                                    "static_solver = \"amg\"\n",
+       "dem.static_solver: \"amg\" cannot take the rotating bearing plate supports.bearing[0]"},
       {head + b0 + b1 + "[[loads.patch]]\nedge = \"top\"\nat = 3\nwidth = 0\n"
                         "line_load = [0, -1]\n" + dem,
        "loads.patch[0].width: must be > 0"},
