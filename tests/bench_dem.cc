@@ -160,6 +160,41 @@ BENCHMARK(BM_StaticSolveOldNew)
     ->Args({289, 1})
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
+// The static solve, direct against iterative (issue 13: "grows no worse than N^1.15 ... <= half
+// today's time at 308k particles"). Arg 1 = 0: solve_static as today (CHOLMOD supernodal LL^T,
+// one refinement step); 1: dem.static_solver = "amg" (PCG + Trilinos ML smoothed aggregation,
+// dem/static_amg.h: assembly of all DOFs, hierarchy, the iteration to a relative energy error
+// of 1e-10 and the point-compliance solve of its error bar). Counters: PCG iterations, the
+// stated relative error bar, and its error measured against the direct solution.
+void BM_StaticSolveDirectAmg(benchmark::State& st) {
+  Model m = beam_cells(static_cast<int>(st.range(0)));
+  const bool amg = st.range(1) == 1;
+  const Eigen::VectorXd ref = amg ? solve_static(m) : Eigen::VectorXd();
+  if (amg) m.static_solver = DemStaticSolver::amg;
+  StaticSolveInfo info;
+  Eigen::VectorXd u;
+  for (auto _ : st) {
+    u = solve_static(m, &info);
+    benchmark::DoNotOptimize(u.data());
+  }
+  st.counters["particles"] = m.particles.size();
+  st.counters["dofs"] = m.dofs();
+  if (amg) {
+    st.counters["iterations"] = info.iterations;
+    st.counters["setup_s"] = info.setup_s;
+    st.counters["iterate_s"] = info.iterate_s;
+    st.counters["stated_rel_error"] = info.iterative_error;
+    st.counters["rel_error_vs_direct"] =
+        (u - ref).lpNorm<Eigen::Infinity>() / ref.lpNorm<Eigen::Infinity>();
+  } else {
+    st.counters["refinement_change"] = info.refinement_change;
+  }
+}
+BENCHMARK(BM_StaticSolveDirectAmg)
+    ->Args({40, 0})->Args({40, 1})->Args({80, 0})->Args({80, 1})->Args({160, 0})->Args({160, 1})
+    ->Args({289, 0})->Args({289, 1})
+    ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
+
 // The factorisation alone with CHOLMOD's own counts (flops, nonzeros of L) per size: the growth
 // the static solve can have at all. Nested dissection, the best ordering known for a 2D grid
 // graph, costs O(N^1.5) flops and O(N log N) fill (George 1973); the counters show what the
