@@ -131,13 +131,14 @@ struct Result {
 // estimate is low by at most that iteration's error).
 // The iterative solve (dem/static_amg.h) leaves refinement_change and condition_estimate NaN
 // and says instead: its PCG iterations (and the point-compliance solve's), the multigrid's
-// levels, the relative energy-norm error estimate eps_k, and the relative displacement error bar
-// (max norm, as refinement_change) it stopped with; setup (assembly, hierarchy) and iteration
-// seconds.
+// levels, the relative energy-norm error estimate eps_k, the error bar of the translations
+// relative to the largest translation (max norm) and that of the rotations relative to the
+// largest rotation, it stopped with; setup (assembly, hierarchy) and iteration seconds.
 struct StaticSolveInfo {
   double backward_error = NAN, refinement_change = NAN, condition_estimate = NAN;
   int iterations = 0, dual_iterations = 0, levels = 0;
-  double energy_error = NAN, iterative_error = NAN, setup_s = NAN, iterate_s = NAN;
+  double energy_error = NAN, iterative_error = NAN, rotation_error = NAN;
+  double setup_s = NAN, iterate_s = NAN;
 };
 Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info = nullptr,
                              bool estimate_condition = false);

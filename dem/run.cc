@@ -94,10 +94,14 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
           " levels), " + std::to_string(info.iterations) + " iterations; relative error " +
           short_number(rel) + " (energy-norm estimate " + short_number(info.energy_error) +
           ", bounded at the largest displacement through its point compliance)";
-      run.force = run.displacement;
-      run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
-      run.force.reason += " (for forces and stresses error_estimate is that relative error: an "
-                          "estimate, not a bound)";
+      // Bond forces take the rotations too, whose error near a clamped corner is larger than
+      // the translations' and only estimated (the estimate was exceeded 1.2-fold on a lattice:
+      // dem/README.md, "The iterative static solve"): no bound, so undetermined.
+      run.force = Verdict::with_reason(
+          Status::undetermined,
+          "iterative static solve: no error bound is derived for stresses and resultants (the "
+          "rotations' relative error is estimated at " + short_number(info.rotation_error) +
+          ", not bounded)");
     } else {
       const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
       run.displacement = Verdict::exact_value(rel * umax);

@@ -142,8 +142,19 @@ struct Preconditioner {
 struct Pcg {
   Eigen::VectorXd x;
   int iterations = 0;
-  double rho = NAN, mu_min = NAN, bx = NAN, eps = NAN, change = NAN;
+  double rho = NAN, mu_min = NAN, bx = NAN, eps = NAN;
+  // The two-iteration change estimate (header), relative to the largest translation for the
+  // translations and to the largest rotation for the rotations (two units, two scales).
+  double change = NAN, change_rotation = NAN;
 };
+
+// max |v_d| over the translations (d % 3 != 2) and over the rotations.
+std::pair<double, double> max_by_kind(const Eigen::VectorXd& v) {
+  double t = 0, r = 0;
+  for (Eigen::Index d = 0; d < v.size(); ++d)
+    (d % 3 == 2 ? r : t) = std::max(d % 3 == 2 ? r : t, std::abs(v[d]));
+  return {t, r};
+}
 
 // PCG from zero. Stops when `done(it)` says so after an iteration; records eps_k (header) and,
 // from the third iteration, the two-iteration change estimate.
@@ -196,12 +207,15 @@ Pcg pcg(const Csr& A, const Eigen::VectorXd& b, const Preconditioner& M, Done do
     R.bx = b.dot(R.x);
     R.eps = std::sqrt(rho_new / (R.mu_min * R.bx));
     eps.push_back(R.eps);
-    R.change = NAN;
+    R.change = R.change_rotation = NAN;
     if (m >= 3) {
       const double qk = eps[m - 1] / eps[m - 3];
-      const double xn = R.x.lpNorm<Eigen::Infinity>();
-      if (qk < 1 && xn > 0)
-        R.change = (R.x - older).lpNorm<Eigen::Infinity>() / xn * qk / (1 - qk);
+      const auto [xt, xr] = max_by_kind(R.x);
+      const auto [dt, dr] = max_by_kind(R.x - older);
+      if (qk < 1 && xt > 0) {
+        R.change = dt / xt * qk / (1 - qk);
+        R.change_rotation = xr > 0 ? dr / xr * qk / (1 - qk) : 0.0;
+      }
     }
     rho = rho_new;
     if (done(R)) return R;
@@ -218,7 +232,7 @@ Pcg pcg(const Csr& A, const Eigen::VectorXd& b, const Preconditioner& M, Done do
 
 bool amg_loaded() { return g_api != nullptr; }
 
-Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info) {
+Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double tolerance) {
   if (!m.ties.empty())
     throw MechanismError("dem.static_solver = \"amg\" takes no tied DOFs (rotating bearing "
                          "plates): use \"direct\"");
@@ -237,12 +251,12 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info) {
   const auto t1 = std::chrono::steady_clock::now();
 
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  double eps = 0, change = 0, bar = 0, dual = 0;
+  double eps = 0, change = 0, bar = 0, bar_rotation = 0, dual = 0;
   int iterations = 0;
   if (b.lpNorm<Eigen::Infinity>() > 0) {
     const Pcg R = pcg(A, b, M,
-                      [](const Pcg& r) {
-                        return r.eps <= kAmgEnergyTolerance && std::isfinite(r.change);
+                      [tolerance](const Pcg& r) {
+                        return r.eps <= tolerance && std::isfinite(r.change);
                       },
                       "primal");
     x = R.x;
@@ -266,6 +280,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info) {
     dual = W.iterations;
     const double at_largest = std::sqrt(C) * std::sqrt(R.rho / R.mu_min) / std::abs(x[at]);
     bar = std::max({eps, change, at_largest});
+    bar_rotation = std::max(eps, R.change_rotation);
   }
   const auto t2 = std::chrono::steady_clock::now();
   for (int d = 0; d < n; ++d)
@@ -294,6 +309,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info) {
     info->levels = M.a->levels(M.h);
     info->energy_error = eps;
     info->iterative_error = bar;
+    info->rotation_error = bar_rotation;
     info->setup_s = std::chrono::duration<double>(t1 - t0).count();
     info->iterate_s = std::chrono::duration<double>(t2 - t1).count();
   }

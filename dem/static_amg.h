@@ -31,7 +31,10 @@ constexpr int kAmgMaxIterations = 500;         // 15 are needed at 19k to 1M par
 // every particle keeps its 3 DOFs for the multigrid's blocks). Throws SolverError when the
 // library cannot be loaded, the hierarchy cannot be built, or the iteration breaks down or does
 // not converge; MechanismError for tied DOFs (the scene loader refuses those first).
-Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info);
+// `tolerance` is the stop rule's bound on eps_k (tests try looser ones, to see the error bar hold
+// where the error is far above round-off).
+Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info,
+                                 double tolerance = kAmgEnergyTolerance);
 
 // Whether this process has loaded libbbm_dem_amg.so.
 bool amg_loaded();

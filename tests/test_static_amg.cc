@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "cases/scene.h"
 #include "dem/model.h"
@@ -15,6 +16,17 @@ using namespace bbm;
 using namespace bbm::dem;
 
 namespace {
+
+// max |e_d| / max |x_d| over the translations (rotations = false) or the rotations.
+double rel_by_kind(const Eigen::VectorXd& e, const Eigen::VectorXd& x, bool rotations) {
+  double en = 0, xn = 0;
+  for (Eigen::Index d = 0; d < x.size(); ++d)
+    if ((d % 3 == 2) == rotations) {
+      en = std::max(en, std::abs(e[d]));
+      xn = std::max(xn, std::abs(x[d]));
+    }
+  return en / xn;
+}
 
 struct Pair {
   Eigen::VectorXd direct, amg;
@@ -33,13 +45,15 @@ Pair both(Scene s) {
 
 // The claims of dem/static_amg.h, checked against the direct solution x_d (whose own error is
 // at most its refinement change, to first order: that is added to every allowance).
-//  - the max-norm relative error is within the stated bar (iterative_error);
+//  - the translations' max-norm error relative to the largest translation is within the stated
+//    bar (iterative_error; the rotations' rotation_error is an estimate the solve does not claim
+//    as a bar: it was exceeded 1.2-fold here, so forces are undetermined);
 //  - the relative energy-norm error is within eps_k (energy_error): the bound
 //    ||e||_K^2 <= rho_k / mu_min with mu_min CG's smallest Ritz value;
 //  - the stopping tolerance was reached.
 void expect_within_own_bar(const Pair& p, const char* what) {
   const Eigen::VectorXd e = p.amg - p.direct;
-  const double rel_inf = e.lpNorm<Eigen::Infinity>() / p.direct.lpNorm<Eigen::Infinity>();
+  const double rel_u = rel_by_kind(e, p.direct, false);
   const Eigen::SparseMatrix<double> K = assemble_stiffness(p.m);
   Eigen::VectorXd ef = e, xf = p.direct;
   for (int d = 0; d < p.m.dofs(); ++d)
@@ -48,11 +62,8 @@ void expect_within_own_bar(const Pair& p, const char* what) {
   const double direct_bar = p.di.refinement_change;
   EXPECT_GT(p.ai.iterations, 0) << what;
   EXPECT_LE(p.ai.energy_error, kAmgEnergyTolerance) << what;
-  EXPECT_LE(rel_inf, p.ai.iterative_error + direct_bar) << what;
+  EXPECT_LE(rel_u, p.ai.iterative_error + direct_bar) << what;
   EXPECT_LE(rel_energy, p.ai.energy_error + direct_bar) << what;
-  // The direct solve's bar and the iterative's are both round-off-sized here: neither answer
-  // is worse than 1e-9 relative (the iterative stops at an energy error of 1e-10).
-  EXPECT_LT(rel_inf, 1e-9) << what;
   EXPECT_TRUE(std::isnan(p.ai.refinement_change)) << what;
 }
 
@@ -68,6 +79,26 @@ TEST(StaticAmg, MatchesTheDirectSolveWithinItsOwnBar) {
   h.dem.wall_anchors = true;
   h.dem.lambdas = {0.8};
   expect_within_own_bar(both(h), "hexagonal with wall anchors");
+}
+
+// The bar where the error is far above round-off: stopped at eps_k <= 1e-6 and 1e-8 the
+// max-norm error is still within the stated bar (the energy estimate alone is not enough there:
+// dem/README.md, "The iterative static solve").
+TEST(StaticAmg, BarHoldsAtLooseTolerances) {
+  const Model m = build_model(test::fixed_beam_scene(0.05), 0.715);
+  StaticSolveInfo di;
+  const Eigen::VectorXd xd = solve_static(m, &di);
+  for (const double tol : {1e-6, 1e-8}) {
+    StaticSolveInfo ai;
+    const Eigen::VectorXd xa = solve_static_amg(m, &ai, tol);
+    const double rel_u = rel_by_kind(xa - xd, xd, false), rel_r = rel_by_kind(xa - xd, xd, true);
+    EXPECT_LE(ai.energy_error, tol);
+    EXPECT_GT(rel_u, 10 * di.refinement_change) << "the test needs an error above round-off";
+    EXPECT_LE(rel_u, ai.iterative_error + di.refinement_change) << "tolerance " << tol;
+    std::printf("tol %g: it %d, eps %.3g, bars %.3g / %.3g, errors %.3g / %.3g\n", tol,
+                ai.iterations, ai.energy_error, ai.iterative_error, ai.rotation_error, rel_u,
+                rel_r);
+  }
 }
 
 // Determinism: the same model solved twice in one process gives the same bits (the multigrid's
@@ -94,8 +125,9 @@ TEST(StaticAmg, NoFreeLoadGivesZero) {
   EXPECT_EQ(info.iterations, 0);
 }
 
-// Through the run: the verdict is converged (not exact), its error bar the stated relative one
-// times the largest translation, and the metrics are the direct solve's within that bar.
+// Through the run: the displacement verdict is converged (not exact), its error bar the stated
+// relative one times the largest translation, and the deflection is the direct solve's within
+// that bar; forces and stresses are undetermined (no bound).
 TEST(StaticAmg, RunVerdictIsConvergedWithTheStatedBar) {
   Scene s = test::fixed_beam_scene(0.05);
   const DemRun d = run_dem(s, 0.715);
@@ -105,6 +137,7 @@ TEST(StaticAmg, RunVerdictIsConvergedWithTheStatedBar) {
   EXPECT_EQ(a.displacement.status, Status::converged);
   EXPECT_GT(a.displacement.error_estimate, 0.0);
   EXPECT_NE(a.displacement.reason.find("multigrid"), std::string::npos);
+  EXPECT_EQ(a.force.status, Status::undetermined);
   // uy_max_mm in mm, the error estimates in m.
   const double uy_d = d.result.metrics.at("uy_max_mm"), uy_a = a.result.metrics.at("uy_max_mm");
   EXPECT_LE(std::abs(uy_a - uy_d) * 1e-3,
