@@ -13,10 +13,13 @@
 // so eps_k = sqrt(rho_k / (mu_min b^T x_k)) bounds the relative energy-norm error; mu_min is the
 // smallest Ritz value of the Lanczos tridiagonal CG builds from its own coefficients (converged
 // to it from above, so eps_k is an estimate, not a bound). The iteration stops at eps_k <= 1e-10.
-// The displacements' error bar (max norm, the direct solve's convention) is the larger of eps_k
-// and the change of the last two iterations scaled by the energy error's reduction over them,
-// |x_k - x_{k-2}|_inf / |x_k|_inf * q / (1 - q), q = eps_k / eps_{k-2} (the tail of a linearly
-// converging iteration), the iterative analogue of the direct solve's refinement change.
+// The displacements' error bar (the translations, max norm, relative to the largest one) is the
+// largest of eps_k, the translations' change over the last two iterations scaled by the energy
+// error's reduction over them, |x_k - x_{k-2}|_inf / |x_k|_inf * q / (1 - q), q = eps_k /
+// eps_{k-2} (the tail of a linearly converging iteration, the iterative analogue of the direct
+// solve's refinement change), and the bound at the largest translation through its point
+// compliance. The rotations get the same change estimate, not claimed as a bound (forces and
+// stresses of an amg run are undetermined, dem/run.cc).
 #pragma once
 
 #include "dem/model.h"
