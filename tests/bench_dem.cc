@@ -165,7 +165,7 @@ BENCHMARK(BM_StaticSolveOldNew)
 // one refinement step); 1: dem.static_solver = "amg" (PCG + Trilinos ML smoothed aggregation,
 // dem/static_amg.h: assembly of all DOFs, hierarchy, the iteration to a relative energy error
 // of 1e-10 and the point-compliance solve of its error bar). Counters: PCG iterations, the
-// stated relative error bar, and its error measured against the direct solution.
+// stated relative error bar of the translations, and their error against the direct solution.
 void BM_StaticSolveDirectAmg(benchmark::State& st) {
   Model m = beam_cells(static_cast<int>(st.range(0)));
   const bool amg = st.range(1) == 1;
@@ -184,8 +184,13 @@ void BM_StaticSolveDirectAmg(benchmark::State& st) {
     st.counters["setup_s"] = info.setup_s;
     st.counters["iterate_s"] = info.iterate_s;
     st.counters["stated_rel_error"] = info.iterative_error;
-    st.counters["rel_error_vs_direct"] =
-        (u - ref).lpNorm<Eigen::Infinity>() / ref.lpNorm<Eigen::Infinity>();
+    double en = 0, un = 0;  // translations, as the stated bar (dem/static_amg.h)
+    for (int d = 0; d < m.dofs(); ++d)
+      if (d % 3 != 2) {
+        en = std::max(en, std::abs(u[d] - ref[d]));
+        un = std::max(un, std::abs(ref[d]));
+      }
+    st.counters["rel_error_vs_direct"] = en / un;
   } else {
     st.counters["refinement_change"] = info.refinement_change;
   }
