@@ -60,7 +60,9 @@ fuzz: deps
 	$(BUILD)-fuzz/bin/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
 	  $(BUILD)-fuzz/corpus
 
-# The whole suite under ASan + UBSan. Leaks are checked everywhere but in the MPI test: Open MPI
+# The whole suite under ASan + UBSan. Leaks are checked everywhere but in the tests that start
+# MPI (test_slow: the FEM under mpirun, the AMG static solve; and the one CLI run of the AMG
+# solve in FemStack, which turns the check off for its process): Open MPI
 # keeps its components' allocations past MPI_Finalize and unloads their libraries, which
 # LeakSanitizer can neither symbolise nor suppress by name. The leak-checked stage runs a failed
 # test once more: LeakSanitizer's stop-the-world tracer now and then crashes at exit ("Tracer

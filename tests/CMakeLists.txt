@@ -20,11 +20,15 @@ bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
   test_vtk.cc test_fem.cc test_compare.cc test_supports.cc
   test_stress.cc test_verdicts.cc test_study.cc test_homogenise.cc test_policy.cc
-  test_spectrum.cc test_fem_stack.cc test_static_amg.cc)
+  test_spectrum.cc test_fem_stack.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
   test_verdicts_cli.cc test_transfer.cc test_failure.cc)
-bbm_add_test(test_slow slow test_mpi.cc test_explicit_slow.cc test_failure_slow.cc)
+# test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
+# allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
+# (Makefile, test-sanitize). It takes seconds, and make test runs it.
+bbm_add_test(test_slow slow test_mpi.cc test_explicit_slow.cc test_failure_slow.cc
+  test_static_amg.cc)
 bbm_add_test(test_honesty slow test_honesty.cc)
 
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).

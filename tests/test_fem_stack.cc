@@ -62,8 +62,12 @@ TEST(FemStack, DemOnlyCommandsLoadNoFemStack) {
 // solve, still without the FEM's library or deal.II.
 TEST(FemStack, AmgStaticSolveLoadsItsOwnLibraryOnly) {
   const fs::path out = bbm::test::fresh_dir("bbm_stack_amg_");
+  // The run starts Open MPI, whose allocations outlive MPI_Finalize: under the sanitizer build
+  // the leak check is off for this process only (Makefile, test-sanitize); ASan's other checks
+  // stay on. Without a sanitizer the variable is ignored.
   const Traced t = traced("run " + kScene + " --only dem --quiet --set dem.static_solver=amg --out " +
-                          out.string());
+                              out.string(),
+                          "ASAN_OPTIONS=\"$ASAN_OPTIONS:detect_leaks=0\" ");
   EXPECT_EQ(t.code, 0) << t.loader.substr(0, 2000);
   EXPECT_TRUE(loads(t, "libbbm_dem_amg.so"));
   EXPECT_TRUE(loads(t, "libtrilinos_ml"));
