@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "fem_reference/fem.h"
+#include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::fem;
@@ -173,14 +174,7 @@ TEST(Fem, OrthotropicBlockStrainIsCInverseSigma) {
 // bilinear forms agree in exact arithmetic, plane_elasticity.cc "Law"): the fixed beam's whole
 // field (Q2, bending and shear, clamped corners) agrees to the round-off of the solves.
 TEST(Fem, IsotropicStiffnessReproducesTheLameSolve) {
-  Scene s;
-  s.file = s.name = "beam";
-  s.geometry = {6.0, 1.0, 1.0};
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  s.supports[static_cast<int>(Edge::right)] = SupportKind::fixed;
-  s.loads[static_cast<int>(Edge::top)] = {true, {0.0, -250e3}, false};
+  Scene s = bbm::test::fixed_beam_scene();
   SolveOptions o;
   o.degree = 2;
   const LevelSolution a = solve_level(s, 2, o);

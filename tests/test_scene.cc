@@ -2,6 +2,8 @@
 // every kind of bad input is refused with a message naming file, key and reason.
 #include <gtest/gtest.h>
 
+#include "test_util.h"
+
 #include <filesystem>
 #include <regex>
 
@@ -11,24 +13,7 @@ using namespace bbm;
 
 namespace {
 
-const std::string kBase = R"(
-name = "t"
-[geometry]
-width = 1.0
-height = 2.0
-thickness = 1.0
-[material]
-young = 30e9
-poisson = 0.25
-[supports]
-bottom = "fixed"
-[loads.top]
-total_force = [0.0, -15e6]
-[dem]
-packing = "square"
-spacing = 0.1
-lambda = 0.7
-)";
+const std::string kBase = bbm::test::kSmallColumnToml;
 
 // Replace the first line starting with `key =` by `line` (or delete it when line is empty).
 std::string edit(const std::string& key, const std::string& line) {

@@ -147,24 +147,7 @@ TEST(StaticAmg, RunVerdictIsConvergedWithTheStatedBar) {
 // The key: default direct, "amg" taken, anything else refused naming file and key (tied DOFs,
 // a rotating bearing plate, are refused at load too: tests/test_supports.cc).
 TEST(StaticAmg, SceneKeyAndRefusals) {
-  const std::string base = R"(
-name = "t"
-[geometry]
-width = 1.0
-height = 2.0
-thickness = 1.0
-[material]
-young = 30e9
-poisson = 0.25
-[supports]
-bottom = "fixed"
-[loads.top]
-total_force = [0.0, -15e6]
-[dem]
-packing = "square"
-spacing = 0.1
-lambda = 0.7
-)";
+  const std::string& base = bbm::test::kSmallColumnToml;
   EXPECT_EQ(parse_scene(base, "t.toml").dem.static_solver, DemStaticSolver::direct);
   EXPECT_EQ(parse_scene(base + "static_solver = \"amg\"\n", "t.toml").dem.static_solver,
             DemStaticSolver::amg);

@@ -29,6 +29,27 @@ inline Scene fixed_beam_scene(double spacing = 0.1) {
   return s;
 }
 
+// The smallest valid scene file: a 1 x 2 m square-packed column under a top load. Tests append
+// keys to its last table ([dem]) or edit it.
+inline const std::string kSmallColumnToml = R"(
+name = "t"
+[geometry]
+width = 1.0
+height = 2.0
+thickness = 1.0
+[material]
+young = 30e9
+poisson = 0.25
+[supports]
+bottom = "fixed"
+[loads.top]
+total_force = [0.0, -15e6]
+[dem]
+packing = "square"
+spacing = 0.1
+lambda = 0.7
+)";
+
 // An empty folder under the temporary directory, unique to this process.
 inline std::filesystem::path fresh_dir(const std::string& name) {
   const std::filesystem::path d =
