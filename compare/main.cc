@@ -14,6 +14,7 @@
 
 int main(int argc, char** argv) {
   using namespace bbm;
+  request_huge_pages(argv);  // may re-execute this program once (dem/alloc_tuning.h)
   tune_allocator_for_repeated_solves();
   // Loads nothing: the FEM stack (and MPI, under mpirun) comes with the first FEM solve.
   fem::stack::Session fem_stack(argc, argv);

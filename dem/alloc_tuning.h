@@ -5,9 +5,23 @@
 // the kernel on free, so every solve pays those faults again. Keeping freed memory in the
 // process makes repeated solves touch warm pages. Programs call this once at start; the library
 // itself never changes process-wide settings.
+//
+// A single large solve touches its memory once, and there the page size is what counts: a
+// 2 MiB transparent huge page takes one fault where 4 KiB pages take 512. The static solve at
+// 308k particles touches about 1.6 GB (README, "Performance": 400 k faults, a third of the
+// multigrid solve's time on the project VM). glibc's allocator asks the kernel for huge pages
+// (madvise(MADV_HUGEPAGE) on the heap and on large blocks) only when the process starts with
+// the tunable glibc.malloc.hugetlb=1 in GLIBC_TUNABLES, which it reads before main; so
+// request_huge_pages() re-executes the program once with the tunable added.
 #pragma once
 
 #include <malloc.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
 
 namespace bbm {
 
@@ -15,6 +29,44 @@ inline void tune_allocator_for_repeated_solves() {
   mallopt(M_MMAP_THRESHOLD, 256 << 20);  // serve blocks up to 256 MiB from the heap
   mallopt(M_TRIM_THRESHOLD, 1 << 30);    // and do not give freed heap back to the kernel
   mallopt(M_TOP_PAD, 16 << 20);          // grow the heap in 16 MiB steps
+}
+
+// GLIBC_TUNABLES with glibc.malloc.hugetlb=1 added to what the user set (their other tunables
+// kept); empty when nothing is to be added: the user already chose a hugetlb value.
+inline std::string tunables_with_huge_pages(const char* current) {
+  const std::string cur = current ? current : "";
+  if (cur.find("glibc.malloc.hugetlb=") != std::string::npos) return "";
+  return cur.empty() ? "glibc.malloc.hugetlb=1" : cur + ":glibc.malloc.hugetlb=1";
+}
+
+// Whether the kernel gives huge pages to a region that asks for them: THP "always" or
+// "madvise" (Debian's default), not "never" or a kernel without THP.
+inline bool kernel_offers_huge_pages() {
+  std::ifstream in("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::string line;
+  if (!std::getline(in, line)) return false;
+  return line.find("[never]") == std::string::npos;
+}
+
+// Re-executes this program (same arguments, same environment plus the tunable) when the tunable
+// is not set and the kernel offers huge pages; returns only when it does not (no THP, the user
+// set hugetlb themselves, BBM_NO_HUGE_PAGES=1, under AddressSanitizer, whose allocator is not
+// glibc's, or the exec failed: then the process runs on as it is). Call first in main, before
+// any thread or library starts.
+inline void request_huge_pages(char** argv) {
+#if defined(__SANITIZE_ADDRESS__)
+  (void)argv;
+  return;
+#else
+  const char* off = std::getenv("BBM_NO_HUGE_PAGES");
+  if (off && std::strcmp(off, "0") != 0) return;
+  const std::string t = tunables_with_huge_pages(std::getenv("GLIBC_TUNABLES"));
+  if (t.empty() || !kernel_offers_huge_pages()) return;
+  if (::setenv("GLIBC_TUNABLES", t.c_str(), 1) != 0) return;
+  ::execv("/proc/self/exe", argv);
+  // Not replaced: mark the attempt so that nothing tries again, and run on.
+  ::setenv("BBM_NO_HUGE_PAGES", "1", 1);
+#endif
 }
 
 }  // namespace bbm

@@ -20,9 +20,10 @@ double polygon_area(const Polygon& poly) {
 
 namespace {
 
-// Sutherland-Hodgman: the part of `poly` where n . x <= c.
-Polygon clip(const Polygon& poly, double nx, double ny, double c) {
-  Polygon out;
+// Sutherland-Hodgman: the part of `poly` where n . x <= c, written into `out` (cleared first;
+// its capacity is kept, so a loop that clips many cells allocates nothing after the first).
+void clip_into(const Polygon& poly, double nx, double ny, double c, Polygon& out) {
+  out.clear();
   const size_t n = poly.size();
   for (size_t k = 0; k < n; ++k) {
     const auto& a = poly[k];
@@ -34,7 +35,20 @@ Polygon clip(const Polygon& poly, double nx, double ny, double c) {
       out.push_back({a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])});
     }
   }
+}
+
+Polygon clip(const Polygon& poly, double nx, double ny, double c) {
+  Polygon out;
+  clip_into(poly, nx, ny, c, out);
   return out;
+}
+
+// Whether every vertex lies strictly inside n . x < c: then clip_into would copy `poly` as it is
+// (no vertex dropped, no edge crossing), so the clip can be skipped with the same bits.
+bool strictly_inside(const Polygon& poly, double nx, double ny, double c) {
+  for (const auto& a : poly)
+    if (!(nx * a[0] + ny * a[1] - c < 0)) return false;
+  return true;
 }
 
 Polygon box(double x0, double x1, double y0, double y1) {
@@ -75,8 +89,9 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
   auto by = [&](double y) { return std::clamp(static_cast<int>(y / reach), 0, gy - 1); };
   for (int k = 0; k < n; ++k) bucket[by(p.y[k]) * gx + bx(p.x[k])].push_back(k);
   double total = 0;
+  Polygon cell, next;  // reused: the clips of 300k cells would otherwise allocate ~50 each
   for (int k = 0; k < n; ++k) {
-    Polygon cell = box(0, W, 0, H);
+    cell.assign({{0, 0}, {W, 0}, {W, H}, {0, H}});  // the body, in its capacity
     const int cx = bx(p.x[k]), cy = by(p.y[k]);
     for (int j = std::max(0, cy - 1); j <= std::min(gy - 1, cy + 1); ++j)
       for (int i = std::max(0, cx - 1); i <= std::min(gx - 1, cx + 1); ++i)
@@ -88,11 +103,14 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
           if (ax == 0 && ay == 0) throw SolverError("tiles: two particles at one point");
           const double c = p.x[q] * p.x[q] + p.y[q] * p.y[q] - p.x[k] * p.x[k] -
                            p.y[k] * p.y[k] - p.r[q] * p.r[q] + p.r[k] * p.r[k];
-          cell = clip(cell, ax, ay, c);
+          // Most neighbours' bisectors miss the cell once the nearest ones have cut it.
+          if (strictly_inside(cell, ax, ay, c)) continue;
+          clip_into(cell, ax, ay, c, next);
+          cell.swap(next);
           if (cell.size() < 3) break;
         }
     t.area[k] = cell.size() < 3 ? 0.0 : polygon_area(cell);
-    t.cell[k] = std::move(cell);
+    t.cell[k] = cell;  // a copy of its own size; `cell` keeps its capacity for the next one
     total += t.area[k];
   }
   if (!(std::abs(total - W * H) <= 1e-9 * W * H)) {

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "cases/scene.h"
+#include "dem/alloc_tuning.h"
 #include "test_util.h"
 
 namespace fs = std::filesystem;
@@ -276,5 +277,105 @@ TEST(Robust, MemoryBudgetStopsTheFemStudyBeforeALevelThatWouldNotFit) {
   // The level it stopped at fits, the next (4 times the DOFs) would not.
   EXPECT_LE(fem["dofs"].get<long>(), fem["memory_max_dofs"].get<long>());
   EXPECT_GT(4 * fem["dofs"].get<long>(), fem["memory_max_dofs"].get<long>());
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// Start bbm with `args` and `env` (NAME=value entries), output to /dev/null. Returns the pid.
+pid_t spawn_bbm_env(std::vector<std::string> args, std::vector<std::string> env) {
+  args.insert(args.begin(), BBM_CLI);
+  std::vector<char*> argv, envp;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  for (auto& e : env) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
+  pid_t pid = -1;
+  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), envp.data()) != 0) pid = -1;
+  posix_spawn_file_actions_destroy(&fa);
+  return pid;
+}
+
+// The GLIBC_TUNABLES value the running process `pid` was last exec()ed with, polled until it
+// contains `wanted` or the process ends; returns the last value seen and the exit code.
+struct Seen {
+  std::string tunables;
+  int code = -1;
+};
+Seen watch_tunables(pid_t pid, const std::string& wanted) {
+  Seen s;
+  for (;;) {
+    std::ifstream in("/proc/" + std::to_string(pid) + "/environ", std::ios::binary);
+    std::string entry;
+    while (std::getline(in, entry, '\0'))
+      if (entry.rfind("GLIBC_TUNABLES=", 0) == 0) s.tunables = entry.substr(15);
+    int status = 0;
+    if (!wanted.empty() && s.tunables.find(wanted) != std::string::npos) {
+      ::waitpid(pid, &status, 0);
+      s.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      return s;
+    }
+    if (::waitpid(pid, &status, WNOHANG) == pid) {
+      s.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+      return s;
+    }
+    std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+}
+
+}  // namespace
+
+// The user's tunables are kept and a hugetlb value of their own is never overridden.
+TEST(HugePages, TunablesAreAddedNeverOverridden) {
+  EXPECT_EQ(bbm::tunables_with_huge_pages(nullptr), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(bbm::tunables_with_huge_pages(""), "glibc.malloc.hugetlb=1");
+  EXPECT_EQ(bbm::tunables_with_huge_pages("glibc.malloc.check=3"),
+            "glibc.malloc.check=3:glibc.malloc.hugetlb=1");
+  EXPECT_EQ(bbm::tunables_with_huge_pages("glibc.malloc.hugetlb=0"), "");
+  EXPECT_EQ(bbm::tunables_with_huge_pages("glibc.malloc.check=3:glibc.malloc.hugetlb=2"), "");
+}
+
+// bbm runs with glibc's huge-page tunable (it re-executes itself once to get it, before
+// anything starts), keeping the tunables the user set; BBM_NO_HUGE_PAGES=1 and a hugetlb value
+// of the user's own leave the process as it was started. Every run solves (exit 0 or 1).
+TEST(HugePages, TheCliRunsWithTheTunableUnlessTold) {
+  if (kAsan) GTEST_SKIP() << "AddressSanitizer's allocator is not glibc's: no re-execution";
+  if (!bbm::kernel_offers_huge_pages()) GTEST_SKIP() << "this kernel offers no huge pages";
+  const fs::path dir = fresh_dir("bbm_huge_");
+  // About a second of work (77k particles), so the poll sees the re-executed process.
+  auto args = [&](const char* out) {
+    return std::vector<std::string>{"run", BBM_SOURCE_DIR "/cases/fixed_beam.toml", "--quiet",
+                                    "--only", "dem", "--set", "dem.spacing=0.0125",
+                                    "--out", (dir / out).string()};
+  };
+  const std::string path = std::string("PATH=") + (std::getenv("PATH") ? std::getenv("PATH") : "");
+  {
+    const Seen s = watch_tunables(
+        spawn_bbm_env(args("a"), {path, "GLIBC_TUNABLES=glibc.malloc.check=0"}),
+        "glibc.malloc.hugetlb=1");
+    EXPECT_EQ(s.tunables, "glibc.malloc.check=0:glibc.malloc.hugetlb=1");
+    EXPECT_LE(s.code, 1);
+  }
+  {
+    const Seen s = watch_tunables(spawn_bbm_env(args("b"), {path, "BBM_NO_HUGE_PAGES=1"}), "");
+    EXPECT_EQ(s.tunables, "");
+    EXPECT_LE(s.code, 1);
+  }
+  {
+    const Seen s = watch_tunables(
+        spawn_bbm_env(args("c"), {path, "GLIBC_TUNABLES=glibc.malloc.hugetlb=0"}), "");
+    EXPECT_EQ(s.tunables, "glibc.malloc.hugetlb=0");
+    EXPECT_LE(s.code, 1);
+  }
+  // The page size changes no bit of the answer.
+  auto read = [&](const char* out) {
+    std::ifstream in(dir / out / "results.json");
+    return without_times(nlohmann::json::parse(in), (dir / out).string());
+  };
+  EXPECT_EQ(read("a"), read("b"));
   fs::remove_all(dir);
 }
