@@ -9,6 +9,7 @@
 #include "dem/explicit.h"
 #include "dem/model.h"
 #include "dem/spd_factor.h"
+#include "dem/stress.h"
 #include "test_util.h"
 
 using namespace bbm;
@@ -31,6 +32,19 @@ void BM_StaticFixedBeam(benchmark::State& st) {
   st.counters["particles"] = particles;
 }
 BENCHMARK(BM_StaticFixedBeam)->Arg(100)->Arg(25)->Unit(benchmark::kMillisecond);
+
+// The particles' power tiles (the areas of the particle-average stress, dem/stress.h) of the
+// fixed beam with n cells across the depth, each packing (0 square, 1 square_centered,
+// 2 hexagonal): part of every model's build.
+void BM_PowerTiles(benchmark::State& st) {
+  Scene s = fixed_beam(1.0 / static_cast<double>(st.range(0)));
+  s.dem.packing = static_cast<Packing>(st.range(1));
+  const Model m = build_model(s, 0.715);
+  for (auto _ : st) benchmark::DoNotOptimize(power_tiles(m.particles, m.body).area.data());
+  st.counters["particles"] = m.particles.size();
+}
+BENCHMARK(BM_PowerTiles)->Args({160, 0})->Args({160, 1})->Args({160, 2})
+    ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
 // Only the solve (assembly of the free-free block, LDL^T, back-substitution).
 void BM_SolveOnlyFixedBeam(benchmark::State& st) {
