@@ -91,7 +91,8 @@ add_library(bbm_fem SHARED fem_reference/plane_elasticity.cc fem_reference/beari
   fem_reference/study.cc fem_reference/entry.cc)
 set_target_properties(bbm_fem PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 target_include_directories(bbm_fem SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})
-target_link_libraries(bbm_fem PUBLIC bbm_fem_field PRIVATE ${DEAL_II_LIBRARIES_RELEASE} cholmod)
+target_link_libraries(bbm_fem PUBLIC bbm_fem_field PRIVATE ${DEAL_II_LIBRARIES_RELEASE} cholmod
+                      OpenMP::OpenMP_CXX)
 target_compile_definitions(bbm_fem PRIVATE ${DEAL_II_USER_DEFINITIONS} ${DEAL_II_USER_DEFINITIONS_RELEASE})
 target_compile_options(bbm_fem PRIVATE -Wno-unused-local-typedefs)
 add_library(bbm_fem_stack STATIC fem_reference/stack.cc)

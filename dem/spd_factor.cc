@@ -4,6 +4,7 @@
 
 #include <Eigen/CholmodSupport>
 #include <mutex>
+#include <omp.h>
 
 #include "cases/errors.h"
 
@@ -34,7 +35,19 @@ SpdFactor::SpdFactor(const Eigen::SparseMatrix<double>& lower, const std::string
   pin_blas_to_one_thread();
   // CHOLMOD's default ordering: AMD, and METIS as well when AMD's fill is large (the better of
   // the two is kept); both are deterministic.
-  impl_->llt.compute(lower);
+  // CHOLMOD 3 (SuiteSparse 5) opens its supernodal loops with num_threads(4), a constant of
+  // its build: on two cores that is four threads contending for each supernode's copies. A
+  // host teams region with thread_limit(1) caps every parallel region inside it at one thread
+  // (OpenMP 5.0, 2.7: thread-limit-var), so the factorisation runs on the calling thread
+  // (BM_SolveOnlyFixedBeam/25: 0.77 of the wall time, BM_StaticSolveOldNew/80/1: 0.68; the same
+  // bits on every shipped case: those loops copy and assemble, they do not reduce). A teams
+  // construct may not be nested in a parallel region, so there the call goes as it is.
+  if (omp_in_parallel()) {
+    impl_->llt.compute(lower);
+  } else {
+#pragma omp teams num_teams(1) thread_limit(1)
+    impl_->llt.compute(lower);
+  }
   if (impl_->llt.info() != Eigen::Success)
     throw SolverError(what + " (" + spd_factor_name() +
                       "): the factorisation of the stiffness failed (not positive definite: a "

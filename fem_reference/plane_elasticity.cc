@@ -58,6 +58,7 @@
 #include "fem_reference/fem.h"
 
 #include <Eigen/CholmodSupport>
+#include <omp.h>
 #include <Eigen/Sparse>
 
 namespace bbm::fem {
@@ -297,7 +298,14 @@ class CholmodFactor {
         L.valuePtr()[outer[r] + k] = row[k].second;
       }
     }
-    chol_.compute(L);
+    // On one thread, as the DEM's factor (dem/spd_factor.cc says why: CHOLMOD's loops ask
+    // for four threads whatever the machine has).
+    if (omp_in_parallel()) {
+      chol_.compute(L);
+    } else {
+#pragma omp teams num_teams(1) thread_limit(1)
+      chol_.compute(L);
+    }
     if (chol_.info() != Eigen::Success)
       throw SolverError("FEM: CHOLMOD Cholesky failed (the stiffness is not positive definite: "
                         "a mechanism the support check did not catch)");
