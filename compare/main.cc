@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
+#include "cases/scene.h"
 #include "compare/commands.h"
 #include "compare/failure.h"
 #include "compare/paths.h"
@@ -14,7 +15,6 @@
 
 int main(int argc, char** argv) {
   using namespace bbm;
-  request_huge_pages(argv);  // may re-execute this program once (dem/alloc_tuning.h)
   tune_allocator_for_repeated_solves();
   // Loads nothing: the FEM stack (and MPI, under mpirun) comes with the first FEM solve.
   fem::stack::Session fem_stack(argc, argv);
@@ -154,6 +154,20 @@ int main(int argc, char** argv) {
     std::cout << app.get_formatter()->make_help(&app, "bbm", CLI::AppFormatMode::Normal);
     return 0;
   }
+  // Huge pages (dem/alloc_tuning.h) pay where a process touches much memory; re-executing for
+  // them costs 10-15 ms here (`bbm --version` 19 -> 34 ms), a sixth of a small DEM run. So: a
+  // FEM study and every many-scene command (seconds), and a DEM-only run from 50 000 particles
+  // (a static solve of about half a second). A scene that does not load is not judged here:
+  // the command reports it.
+  auto wants_huge_pages = [&]() {
+    if (!*run_cmd || only != "dem") return true;
+    try {
+      return estimated_particles(load_scene(run.scene, parse_sets())) >= 5e4;
+    } catch (...) {
+      return false;
+    }
+  };
+  if (wants_huge_pages()) request_huge_pages(argv);  // may re-execute this program once
   try {
     if (*run_cmd) {
       run.sets = parse_sets();

@@ -105,7 +105,7 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
     } else {
       const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
       run.displacement = Verdict::exact_value(rel * umax);
-      run.displacement.reason = "direct solve (CHOLMOD supernodal LL^T), relative residual " +
+      run.displacement.reason = "direct solve (CHOLMOD LL^T), relative residual " +
                                 short_number(run.backward_error) +
                                 (std::isfinite(info.refinement_change)
                                      ? ", error to round-off: the refinement step changed x by " +

@@ -27,12 +27,17 @@ void pin_blas_to_one_thread() {
 }  // namespace
 
 struct SpdFactor::Impl {
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
+  Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower> llt;
 };
 
 SpdFactor::SpdFactor(const Eigen::SparseMatrix<double>& lower, const std::string& what)
     : impl_(std::make_unique<Impl>()) {
   pin_blas_to_one_thread();
+  // Supernodal LL^T from kSupernodalFromRows rows; below, simplicial LL^T, which does not pay
+  // the supernodes' BLAS calls and parallel-region set-ups on small problems. LL^T in both, so a
+  // stiffness that is not positive definite fails the factorisation (LDL^T would pass it).
+  impl_->llt.setMode(lower.rows() >= kSupernodalFromRows ? Eigen::CholmodSupernodalLLt
+                                                         : Eigen::CholmodSimplicialLLt);
   // CHOLMOD's default ordering: AMD, and METIS as well when AMD's fill is large (the better of
   // the two is kept); both are deterministic.
   // CHOLMOD 3 (SuiteSparse 5) opens its supernodal loops with num_threads(4), a constant of
@@ -70,6 +75,6 @@ int SpdFactor::ordering() const {
                                                                 : -1;
 }
 
-const char* spd_factor_name() { return "CHOLMOD supernodal LL^T"; }
+const char* spd_factor_name() { return "CHOLMOD LL^T"; }
 
 }  // namespace bbm::dem

@@ -1,6 +1,6 @@
 // The sparse Cholesky factorisation of the DEM's stiffness (static solve, shift-invert of the
-// spectrum): CHOLMOD's supernodal LL^T (through Eigen's CholmodSupernodalLLT), the factorisation
-// the FEM's serial solve uses too.
+// spectrum): CHOLMOD's LL^T (through Eigen's CholmodDecomposition), supernodal as the FEM's
+// serial solve from kSupernodalFromRows rows, simplicial below.
 //
 // Why not Eigen's SimplicialLDLT (used before): on the fixed beam it grew as N^1.40 from 19k to
 // 308k particles (fill-reducing AMD, column-by-column elimination); the supernodal factorisation
@@ -40,7 +40,12 @@ class SpdFactor {
   std::unique_ptr<Impl> impl_;
 };
 
-// Name of the factorisation, for messages: "CHOLMOD supernodal LL^T".
+// From this many rows the factorisation is supernodal, below it simplicial (spd_factor.cc).
+// BM_SolveOnlyFixedBeam (wall, one process each), simplicial against supernodal: 3.7 / 11.9 ms
+// at 3 813 rows, 24.1 / 49.7 ms at 14 823, 158 / 156 ms at 58 443, 1.16 / 0.76 s at 232 083.
+constexpr int kSupernodalFromRows = 50000;
+
+// Name of the factorisation, for messages: "CHOLMOD LL^T".
 const char* spd_factor_name();
 
 }  // namespace bbm::dem

@@ -52,7 +52,7 @@ void BM_SolveOnlyFixedBeam(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(solve_static(m));
   st.counters["dofs"] = m.dofs();
 }
-BENCHMARK(BM_SolveOnlyFixedBeam)->Arg(100)->Arg(25)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveOnlyFixedBeam)->Arg(100)->Arg(50)->Arg(25)->Unit(benchmark::kMillisecond);
 
 // Bond detection on a square_centered-like packing of 10^6 discs (a 707 x 707 grid
 // plus centre discs would be 10^6 discs; a hexagonal packing of 10^6 discs is used).
@@ -143,7 +143,7 @@ Model beam_cells(int n) { return build_model(fixed_beam(1.0 / n), 0.715); }
 
 // The static solve. Arg 1 = 0: what it was before issue 13 (Eigen SimplicialLDLT of the same
 // assembled free-free block, the solve and one refinement step, as the cherry-picked 4328c69);
-// 1: solve_static now (CHOLMOD supernodal LL^T, the same refinement and backward error).
+// 1: solve_static now (CHOLMOD LL^T, the same refinement and backward error).
 void BM_StaticSolveOldNew(benchmark::State& st) {
   const Model m = beam_cells(static_cast<int>(st.range(0)));
   const bool now = st.range(1) == 1;
@@ -175,7 +175,7 @@ BENCHMARK(BM_StaticSolveOldNew)
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
 // The static solve, direct against iterative (issue 13: "grows no worse than N^1.15 ... <= half
-// today's time at 308k particles"). Arg 1 = 0: solve_static as today (CHOLMOD supernodal LL^T,
+// today's time at 308k particles"). Arg 1 = 0: solve_static as today (CHOLMOD LL^T, supernodal here,
 // one refinement step); 1: dem.static_solver = "amg" (PCG + Trilinos ML smoothed aggregation,
 // dem/static_amg.h: assembly of all DOFs, hierarchy, the iteration to a relative energy error
 // of 1e-10 and the point-compliance solve of its error bar). Counters: PCG iterations, the

@@ -339,9 +339,10 @@ TEST(HugePages, TunablesAreAddedNeverOverridden) {
   EXPECT_EQ(bbm::tunables_with_huge_pages("glibc.malloc.check=3:glibc.malloc.hugetlb=2"), "");
 }
 
-// bbm runs with glibc's huge-page tunable (it re-executes itself once to get it, before
-// anything starts), keeping the tunables the user set; BBM_NO_HUGE_PAGES=1 and a hugetlb value
-// of the user's own leave the process as it was started. Every run solves (exit 0 or 1).
+// bbm runs a large model with glibc's huge-page tunable (it re-executes itself once to get it,
+// before any solve starts), keeping the tunables the user set; BBM_NO_HUGE_PAGES=1, a hugetlb
+// value of the user's own, and a small DEM-only run leave the process as it was started. Every
+// run solves (exit 0 or 1).
 TEST(HugePages, TheCliRunsWithTheTunableUnlessTold) {
   if (kAsan) GTEST_SKIP() << "AddressSanitizer's allocator is not glibc's: no re-execution";
   if (!bbm::kernel_offers_huge_pages()) GTEST_SKIP() << "this kernel offers no huge pages";
@@ -369,6 +370,16 @@ TEST(HugePages, TheCliRunsWithTheTunableUnlessTold) {
     const Seen s = watch_tunables(
         spawn_bbm_env(args("c"), {path, "GLIBC_TUNABLES=glibc.malloc.hugetlb=0"}), "");
     EXPECT_EQ(s.tunables, "glibc.malloc.hugetlb=0");
+    EXPECT_LE(s.code, 1);
+  }
+  {
+    // A small DEM-only run is not worth the re-execution (compare/main.cc): it runs as started.
+    const Seen s = watch_tunables(
+        spawn_bbm_env({"run", BBM_SOURCE_DIR "/cases/fixed_beam.toml", "--quiet", "--only",
+                       "dem", "--out", (dir / "d").string()},
+                      {path}),
+        "glibc.malloc.hugetlb=1");
+    EXPECT_EQ(s.tunables, "");
     EXPECT_LE(s.code, 1);
   }
   // The page size changes no bit of the answer.

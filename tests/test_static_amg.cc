@@ -1,5 +1,5 @@
 // dem.static_solver = "amg" (dem/static_amg.h): PCG with Trilinos ML's smoothed aggregation
-// against the direct solve (CHOLMOD supernodal LL^T with one refinement step) on the same model,
+// against the direct solve (CHOLMOD LL^T with one refinement step) on the same model,
 // each answer within the error bar the iterative solve states for itself.
 #include <gtest/gtest.h>
 
