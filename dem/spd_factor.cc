@@ -40,6 +40,7 @@ SpdFactor::SpdFactor(const Eigen::SparseMatrix<double>& lower, const std::string
                                                          : Eigen::CholmodSimplicialLLt);
   // CHOLMOD's default ordering: AMD, and METIS as well when AMD's fill is large (the better of
   // the two is kept); both are deterministic.
+  //
   // CHOLMOD 3 (SuiteSparse 5) opens its supernodal loops with num_threads(4), a constant of
   // its build: on two cores that is four threads contending for each supernode's copies. A
   // host teams region with thread_limit(1) caps every parallel region inside it at one thread

@@ -86,12 +86,8 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
   for (int k = 0; k < n; ++k) bucket[by(p.y[k]) * gx + bx(p.x[k])].push_back(k);
   double total = 0;
   Polygon cell, next;  // reused: the clips of 300k cells would otherwise allocate ~50 each
-  struct Cut {
-    double ax, ay, c;  // the half plane ax x + ay y <= c
-  };
-  std::vector<Cut> cuts;
   for (int k = 0; k < n; ++k) {
-    cuts.clear();
+    cell.assign({{0, 0}, {W, 0}, {W, H}, {0, H}});  // the body, in its capacity
     const int cx = bx(p.x[k]), cy = by(p.y[k]);
     for (int j = std::max(0, cy - 1); j <= std::min(gy - 1, cy + 1); ++j)
       for (int i = std::max(0, cx - 1); i <= std::min(gx - 1, cx + 1); ++i)
@@ -103,17 +99,13 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
           if (ax == 0 && ay == 0) throw SolverError("tiles: two particles at one point");
           const double c = p.x[q] * p.x[q] + p.y[q] * p.y[q] - p.x[k] * p.x[k] -
                            p.y[k] * p.y[k] - p.r[q] * p.r[q] + p.r[k] * p.r[k];
-          cuts.push_back({ax, ay, c});
+          // Once the near neighbours have cut the cell, most bisectors miss it: skipping those
+          // halves the time (BM_PowerTiles) and changes no bit (the clip would copy the cell).
+          if (strictly_inside(cell, ax, ay, c)) continue;
+          clip_into(cell, ax, ay, c, next);
+          cell.swap(next);
+          if (cell.size() < 3) break;
         }
-    cell.assign({{0, 0}, {W, 0}, {W, H}, {0, H}});  // the body, in its capacity
-    for (const Cut& e : cuts) {
-      // Once the near neighbours have cut the cell, most bisectors miss it: skipping those
-      // halves the time (BM_PowerTiles) and changes no bit (the clip would copy the cell).
-      if (strictly_inside(cell, e.ax, e.ay, e.c)) continue;
-      clip_into(cell, e.ax, e.ay, e.c, next);
-      cell.swap(next);
-      if (cell.size() < 3) break;
-    }
     t.area[k] = cell.size() < 3 ? 0.0 : polygon_area(cell);
     t.cell[k] = cell;  // a copy of its own size; `cell` keeps its capacity for the next one
     total += t.area[k];
