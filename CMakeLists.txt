@@ -52,7 +52,7 @@ target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
 add_library(bbm_dem dem/packing.cc dem/model.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc dem/explicit.cc
   dem/vtk_output.cc dem/run.cc
   dem/stress.cc dem/diagnostics.cc dem/spd_factor.cc
-  dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc)
+  dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc dem/force_bounds.cc)
 # cholmod: the static solve's and the spectrum's supernodal Cholesky (dem/spd_factor.h).
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 target_include_directories(bbm_dem SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
@@ -105,7 +105,7 @@ set_source_files_properties(fem_reference/cache.cc PROPERTIES
 
 # compare: what is asked of the solvers, reports; and the CLI (which reaches the FEM solver
 # only through bbm_fem_stack).
-add_library(bbm_compare compare/report.cc compare/compare.cc compare/tables.cc
+add_library(bbm_compare compare/report.cc compare/compare.cc compare/bars.cc compare/tables.cc
   compare/commands.cc compare/paths.cc compare/fields.cc compare/extremes.cc compare/family.cc
   compare/study.cc compare/study_report.cc compare/transfer.cc
   compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc

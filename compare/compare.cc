@@ -10,9 +10,11 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "cases/analytic.h"
+#include "compare/bars.h"
 #include "compare/fields.h"
 #include "cases/supports.h"
 #include "compare/report.h"
@@ -131,41 +133,6 @@ Probes probes(const Scene& s, const dem::Particles& p) {
   pr.yc = 0.5 * H;
   pr.dem_shift = 1e-6 * sp;
   return pr;
-}
-
-// Resultants of the bond forces the right part exerts on the left part across x = x0, about
-// (x0, yc): N, V [N] and M [N m], counter-clockwise (sagging) positive, as the FEM's.
-fem::Sampler::Resultants dem_section(const dem::Model& m, const dem::Result& r, double x0,
-                                     double yc) {
-  fem::Sampler::Resultants out;
-  const auto& B = m.bonds;
-  const auto& p = m.particles;
-  for (int b = 0; b < B.size(); ++b) {
-    const int i = B.i[b], j = B.j[b];
-    const bool i_left = p.x[i] < x0, j_left = p.x[j] < x0;
-    if (i_left == j_left) continue;
-    const double c = B.c[b], s = B.s[b];
-    // Local end forces the nodes exert on the bond (see model.cc): node i (-N, V, Mi),
-    // node j (N, -V, Mj). The bond acts on its particle with the opposite.
-    double fl0, fl1, ml;
-    int left;
-    if (i_left) {
-      left = i;
-      fl0 = -r.bonds.N[b];
-      fl1 = r.bonds.V[b];
-      ml = r.bonds.Mi[b];
-    } else {
-      left = j;
-      fl0 = r.bonds.N[b];
-      fl1 = -r.bonds.V[b];
-      ml = r.bonds.Mj[b];
-    }
-    const double Fx = -(c * fl0 - s * fl1), Fy = -(s * fl0 + c * fl1), M = -ml;
-    out.N += Fx;
-    out.V += Fy;
-    out.M += M + (p.x[left] - x0) * Fy - (p.y[left] - yc) * Fx;
-  }
-  return out;
 }
 
 // fem.degree = "auto": the degree whose convergence study reaches fem.tolerance (on every
@@ -336,9 +303,31 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     c.dem_metrics["m_mid_knm"] = std::abs(dem_section(m, r, pr.cut_mid - sh, pr.yc).M) * 1e-3;
     c.dem_metrics["m_end_knm"] = std::abs(dem_section(m, r, pr.cut_end - sh, pr.yc).M) * 1e-3;
   }
+  // An iterative solve bounds ||u - u*||_K: every force and stress metric gets its own bar.
+  std::optional<DemBars> bars;
+  if (dem_answers && std::isfinite(c.dem.energy_error) && c.dem.force.gateable()) {
+    const double sh = pr.dem_shift;
+    bars = dem_bars(m, r, c.dem.energy_error, wd, fibres,
+                    {{"v_quarter_kn", pr.cut_quarter - sh, pr.yc, false},
+                     {"m_mid_knm", pr.cut_mid - sh, pr.yc, true},
+                     {"m_end_knm", pr.cut_end - sh, pr.yc, true}});
+  }
   for (const auto& [k, v] : c.dem_metrics) {
     const bool disp = unit_of(k) == "_mm";
     Verdict vd = disp ? c.dem.displacement : c.dem.force;
+    if (!disp && bars) {
+      const auto it = bars->metric.find(k);
+      if (it == bars->metric.end() || !std::isfinite(it->second)) {
+        vd = Verdict::with_reason(Status::undetermined,
+                                  "no error bar is derived for this metric of an iterative solve");
+      } else {
+        vd.error_estimate = it->second;
+        std::ostringstream why;
+        why << std::setprecision(3) << "iterative static solve: bar from its energy-norm error "
+            << c.dem.energy_error << " J^1/2 through each bond's stiffness (dem/force_bounds.h)";
+        vd.reason = why.str();
+      }
+    }
     if (vd.status == Status::converged && disp) vd.error_estimate *= 1e3;  // m -> mm
     if (vd.status == Status::exact) {
       // A static solve (dem/run.cc): the largest translation's round-off in m, and a relative
@@ -462,7 +451,19 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
       Verdict v = status_rank(dv.status) >= status_rank(c.fem_verdicts.at(it->first).status)
                       ? dv
                       : c.fem_verdicts.at(it->first);
-      if (v.gateable()) v.error_estimate = c.fem_verdicts.at(it->first).error_estimate;
+      if (v.gateable()) {
+        v.error_estimate = c.fem_verdicts.at(it->first).error_estimate;
+        if (bars) {  // the DEM's own bar on the field error adds (triangle inequality)
+          const auto fb = field_error_bars(*bars, wd, fields);
+          const auto b = fb.find(k);
+          if (b == fb.end() || !std::isfinite(b->second))
+            v = Verdict::with_reason(Status::undetermined,
+                                     "no error bar is derived for this field error of an "
+                                     "iterative solve");
+          else
+            v.error_estimate += b->second;
+        }
+      }
       c.comparison_verdicts[k] = v;
     }
     if (dem_answers) {

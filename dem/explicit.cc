@@ -700,6 +700,8 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
       if (d % 3 != 2) min_mass = std::min(min_mass, 1.0 / sys.inv_mass[d]);
     }
     run.error_m_norm = std::sqrt(r2) / (sp.omega_min * sp.omega_min);
+    // In the energy norm: |e|_K^2 = r^T K^-1 r = s^T S^-1 s <= |s|^2 / omega_min^2, s = M^-1/2 r.
+    run.energy_error = std::sqrt(r2) / sp.omega_min;
     run.translation_error = run.error_m_norm / std::sqrt(min_mass);
   } else {
     run.result.u = Eigen::VectorXd::Zero(m.dofs());  // nothing finite to report

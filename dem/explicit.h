@@ -197,6 +197,9 @@ struct ExplicitRun {
   // |u_d - u*_d| <= |u - u*|_M / sqrt(m_d). Translation: the largest over translational DOFs.
   double error_m_norm = NAN;          // bound on |u - u*|_M [sqrt(kg) m]
   double translation_error = NAN;     // bound on any |u_x - u*_x|, |u_y - u*_y| [m]
+  // |u - u*|_K <= |M^-1/2 r| / omega_min [J^1/2] (r^T K^-1 r with the same S), the bound the
+  // force and stress bars derive from (dem/force_bounds.h).
+  double energy_error = NAN;
   Eigen::VectorXd velocity;
   bool failed() const { return stats.outcome != Outcome::converged; }
   // One line: case, outcome, residual reached, steps, what to change (empty when converged).

@@ -133,11 +133,14 @@ struct Result {
 // and says instead: its PCG iterations (and the point-compliance solve's), the multigrid's
 // levels, the relative energy-norm error estimate eps_k, the error bar of the translations
 // relative to the largest translation (max norm) and that of the rotations relative to the
-// largest rotation, it stopped with; setup (assembly, hierarchy) and iteration seconds.
+// largest rotation, it stopped with; setup (assembly, hierarchy) and iteration seconds; and
+// energy_norm_error, the absolute sqrt(rho_k / mu_min) >= ||u - u*||_K [J^1/2] the force and
+// stress bars derive from (dem/force_bounds.h).
 struct StaticSolveInfo {
   double backward_error = NAN, refinement_change = NAN, condition_estimate = NAN;
   int iterations = 0, dual_iterations = 0, levels = 0;
   double energy_error = NAN, iterative_error = NAN, rotation_error = NAN;
+  double energy_norm_error = NAN;
   double setup_s = NAN, iterate_s = NAN;
 };
 Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info = nullptr,

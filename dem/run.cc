@@ -94,14 +94,15 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
           " levels), " + std::to_string(info.iterations) + " iterations; relative error " +
           short_number(rel) + " (energy-norm estimate " + short_number(info.energy_error) +
           ", bounded at the largest displacement through its point compliance)";
-      // Bond forces take the rotations too, whose error near a clamped corner is larger than
-      // the translations' and only estimated (the estimate was exceeded 1.2-fold on a lattice:
-      // dem/README.md, "The iterative static solve"): no bound, so undetermined.
-      run.force = Verdict::with_reason(
-          Status::undetermined,
-          "iterative static solve: no error bound is derived for stresses and resultants (the "
-          "rotations' relative error is estimated at " + short_number(info.rotation_error) +
-          ", not bounded)");
+      // Forces and stresses: every bond's share of the error's energy is at most ||e||_K, so
+      // each metric's bar follows from that one number (dem/force_bounds.h, compare/bars.h).
+      run.energy_error = info.energy_norm_error;
+      run.force = Verdict::converged_within(info.energy_norm_error);
+      run.force.reason =
+          "iterative static solve: energy-norm error ||u - u*||_K <= " +
+          short_number(info.energy_norm_error) +
+          " J^1/2 (error_estimate; the same estimate of the multigrid's smallest eigenvalue as "
+          "the displacements'); each force and stress metric's bar is derived from it";
     } else {
       const double rel = std::isfinite(info.refinement_change) ? info.refinement_change : 0.0;
       run.displacement = Verdict::exact_value(rel * umax);
@@ -160,9 +161,14 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
       run.displacement = Verdict::converged_within(er.translation_error);
       run.displacement.reason = "explicit: |u - u*|_M <= |M^-1/2 r| / omega_min^2 at relative "
                                 "residual " + short_number(er.stats.residual);
-      run.force = Verdict::with_reason(
-          Status::undetermined,
-          "explicit run: no error bound is derived for stresses and resultants");
+      // Forces and stresses through the energy norm, as the iterative static solve's
+      // (dem/force_bounds.h): |e|_K <= |M^-1/2 r| / omega_min.
+      run.energy_error = er.energy_error;
+      run.force = Verdict::converged_within(er.energy_error);
+      run.force.reason = "explicit: energy-norm error |u - u*|_K <= |M^-1/2 r| / omega_min = " +
+                         short_number(er.energy_error) +
+                         " J^1/2 (error_estimate); each force and stress metric's bar is "
+                         "derived from it";
     }
     run.explicit_details = std::move(er);
     if (vtk && o.frame_every > 0 && !run.result.stress.xx.empty()) {

@@ -28,14 +28,19 @@ struct DemRun {
   std::vector<std::string> files;               // VTK files written
   // Verdicts of the DEM's answers as answers of the discrete model (cases/verdict.h):
   // `displacement` for displacements (error in m), `force` for stresses and resultants.
-  // Static: exact (a direct solve; backward_error is its relative residual). Explicit: the
-  // displacement converged within ExplicitRun::translation_error, stresses undetermined (no
-  // bound derived for them); a run stopped short or unstable: not_converged with the reason.
+  // Static: exact (a direct solve; backward_error is its relative residual), or converged (the
+  // iterative solve: forces within the bars energy_error gives). Explicit: the
+  // displacement converged within ExplicitRun::translation_error, forces within the bars its
+  // energy_error gives; a run stopped short or unstable: not_converged with the reason.
   Verdict displacement, force;
   double backward_error = NAN;
   // Static: the relative change |dx| / |x| (infinity norms) of the refinement step (model.h,
   // StaticSolveInfo): the first solve's error to first order, so a bound on the refined one's.
   double refinement_change = NAN;
+  // An iterative static solve or a converged explicit run: its bound on ||u - u*||_K [J^1/2]
+  // (StaticSolveInfo::energy_norm_error, ExplicitRun::energy_error), from which compare/bars.h
+  // derives each force and stress metric's bar (dem/force_bounds.h). NaN otherwise.
+  double energy_error = NAN;
   std::string failure;  // a failed explicit run: one line (case, residual, steps, what to do)
   std::vector<std::string> warnings;  // where the DEM is out of its depth (dem/diagnostics.h)
   bool failed() const { return !failure.empty(); }

@@ -251,7 +251,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double t
   const auto t1 = std::chrono::steady_clock::now();
 
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  double eps = 0, change = 0, bar = 0, bar_rotation = 0, dual = 0;
+  double eps = 0, change = 0, bar = 0, bar_rotation = 0, dual = 0, energy_norm = 0;
   int iterations = 0;
   if (b.lpNorm<Eigen::Infinity>() > 0) {
     const Pcg R = pcg(A, b, M,
@@ -263,6 +263,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double t
     iterations = R.iterations;
     eps = R.eps;
     change = R.change;
+    energy_norm = std::sqrt(R.rho / R.mu_min);  // ||x - x_k||_K, step 1 of the stop rule
     // The error where the displacement is largest, bounded through the point compliance
     // C = g^T K^-1 g of that DOF (g its unit vector): |g^T e| <= sqrt(C) ||e||_K (Cauchy-Schwarz
     // in the energy inner product), with ||e||_K^2 <= rho / mu_min. C from a second, loose PCG
@@ -310,6 +311,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double t
     info->energy_error = eps;
     info->iterative_error = bar;
     info->rotation_error = bar_rotation;
+    info->energy_norm_error = energy_norm;
     info->setup_s = std::chrono::duration<double>(t1 - t0).count();
     info->iterate_s = std::chrono::duration<double>(t2 - t1).count();
   }

@@ -18,8 +18,8 @@
 // error's reduction over them, |x_k - x_{k-2}|_inf / |x_k|_inf * q / (1 - q), q = eps_k /
 // eps_{k-2} (the tail of a linearly converging iteration, the iterative analogue of the direct
 // solve's refinement change), and the bound at the largest translation through its point
-// compliance. The rotations get the same change estimate, not claimed as a bound (forces and
-// stresses of an amg run are undetermined, dem/run.cc).
+// compliance. The rotations get the same change estimate, not claimed as a bound; forces and
+// stresses are bounded through ||x - x_k||_K <= sqrt(rho_k / mu_min) instead (dem/force_bounds.h).
 #pragma once
 
 #include "dem/model.h"

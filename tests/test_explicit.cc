@@ -8,6 +8,7 @@
 
 #include "cases/scene.h"
 #include "dem/explicit.h"
+#include "dem/force_bounds.h"
 #include "dem/model.h"
 #include "dense_spectrum.h"
 
@@ -260,6 +261,42 @@ TEST(Explicit, DisplacementErrorBoundHolds) {
         if (d % 3 != 2) worst = std::max(worst, std::abs(ex.result.u[d] - st.u[d]));
       EXPECT_LE(worst, ex.translation_error) << name << " tol " << tol;
       EXPECT_GT(worst, 0.0);
+    }
+}
+
+// The energy-norm bound |u - u*|_K <= |M^-1/2 r| / omega_min, and through it every bond force
+// and particle stress bar (dem/force_bounds.h), hold against the static solution of the same
+// model at the default and a loose residual tolerance.
+TEST(Explicit, ForceErrorBoundsHold) {
+  for (const char* name : {"fixed_beam.toml", "axial_mesh2.toml"})
+    for (double tol : {1e-6, 1e-3}) {
+      Scene sc = load(name);
+      sc.dem.residual_tol = tol;
+      const Model m = build_model(sc, sc.dem.lambda());
+      const Eigen::VectorXd us = solve_static(m);
+      const Result st = post_process(m, us);
+      const ExplicitRun ex = run_explicit(sc, sc.dem.lambda(), Integrator::central_difference);
+      ASSERT_EQ(ex.stats.outcome, Outcome::converged);
+      Eigen::VectorXd e = ex.result.u - us;
+      const Eigen::SparseMatrix<double> K = assemble_stiffness(m);
+      EXPECT_LE(std::sqrt(e.dot(K * e)), ex.energy_error) << name << " tol " << tol;
+      const ForceBars f = force_bars(m, ex.result, ex.energy_error);
+      double worst = 0;  // the largest |error| / bar
+      for (int b = 0; b < m.bonds.size(); ++b)
+        for (auto [x, y, bar] : {std::tuple{ex.result.bonds.N[b], st.bonds.N[b], f.bonds.N[b]},
+                                 std::tuple{ex.result.bonds.Mi[b], st.bonds.Mi[b], f.bonds.Mi[b]},
+                                 std::tuple{ex.result.bonds.sigma_max[b], st.bonds.sigma_max[b],
+                                            f.bonds.sigma_max[b]},
+                                 std::tuple{ex.result.bonds.tau[b], st.bonds.tau[b], f.bonds.tau[b]}})
+          worst = std::max(worst, std::abs(x - y) / bar);
+      for (int k = 0; k < m.particles.size(); ++k)
+        for (auto [x, y, bar] :
+             {std::tuple{ex.result.stress.xx[k], st.stress.xx[k], f.stress.xx[k]},
+              std::tuple{ex.result.consistent.yy[k], st.consistent.yy[k], f.consistent.yy[k]},
+              std::tuple{ex.result.consistent.xy[k], st.consistent.xy[k], f.consistent.xy[k]}})
+          worst = std::max(worst, std::abs(x - y) / bar);
+      EXPECT_LE(worst, 1.0) << name << " tol " << tol;
+      EXPECT_GT(worst, 0.0) << name << " tol " << tol;
     }
 }
 

@@ -7,6 +7,8 @@
 #include <cstdio>
 
 #include "cases/scene.h"
+#include "compare/bars.h"
+#include "compare/compare.h"
 #include "dem/model.h"
 #include "dem/run.h"
 #include "dem/static_amg.h"
@@ -127,7 +129,8 @@ TEST(StaticAmg, NoFreeLoadGivesZero) {
 
 // Through the run: the displacement verdict is converged (not exact), its error bar the stated
 // relative one times the largest translation, and the deflection is the direct solve's within
-// that bar; forces and stresses are undetermined (no bound).
+// that bar; forces and stresses are converged too, their verdict carrying the energy-norm bound
+// the bars derive from (dem/force_bounds.h).
 TEST(StaticAmg, RunVerdictIsConvergedWithTheStatedBar) {
   Scene s = test::fixed_beam_scene(0.05);
   const DemRun d = run_dem(s, 0.715);
@@ -137,11 +140,80 @@ TEST(StaticAmg, RunVerdictIsConvergedWithTheStatedBar) {
   EXPECT_EQ(a.displacement.status, Status::converged);
   EXPECT_GT(a.displacement.error_estimate, 0.0);
   EXPECT_NE(a.displacement.reason.find("multigrid"), std::string::npos);
-  EXPECT_EQ(a.force.status, Status::undetermined);
+  EXPECT_EQ(a.force.status, Status::converged);
+  EXPECT_GT(a.energy_error, 0.0);
+  EXPECT_TRUE(std::isnan(d.energy_error));
   // uy_max_mm in mm, the error estimates in m.
   const double uy_d = d.result.metrics.at("uy_max_mm"), uy_a = a.result.metrics.at("uy_max_mm");
   EXPECT_LE(std::abs(uy_a - uy_d) * 1e-3,
             a.displacement.error_estimate + d.displacement.error_estimate);
+}
+
+// The force and stress bars through compare's windows, extremes and cuts, where the error is far
+// above round-off (stopped at eps_k <= 1e-6): every metric of the iterative solve is within its
+// bar of the direct solve's (whose own error, its refinement change relative to each value, is
+// added). The energy norm is the solve's sqrt(rho / mu_min), mu_min its Ritz estimate.
+TEST(StaticAmg, ForceBarsHoldThroughTheComparedMetrics) {
+  const Scene s = test::fixed_beam_scene(0.05);
+  const Model m = build_model(s, 0.715);
+  StaticSolveInfo di, ai;
+  const Eigen::VectorXd xd = solve_static(m, &di);
+  const Eigen::VectorXd xa = solve_static_amg(m, &ai, 1e-6);
+  const Result rd = post_process(m, xd), ra = post_process(m, xa);
+  const compare::WindowedDem wd = compare::windowed_dem(s, m, &rd), wa = compare::windowed_dem(s, m, &ra);
+  const double W = m.body.width, H = m.body.height;
+  const std::vector<compare::CutQuestion> cuts{{"v_quarter_kn", 0.25 * W + 1e-7, 0.5 * H, false},
+                                               {"m_mid_knm", 0.5 * W + 1e-7, 0.5 * H, true},
+                                               {"m_end_knm", 0.02 * W, 0.5 * H, true}};
+  auto metrics = [&](const Result& r, const compare::WindowedDem& w) {
+    std::map<std::string, double> out;
+    for (const char* k : {"bond_sigma_max_mpa", "bond_sigma_min_mpa", "bond_tau_max_mpa"})
+      out[k] = r.metrics.at(k);
+    compare::windowed_dem_metrics(w, out, {});
+    for (const auto& q : cuts) {
+      const auto sec = compare::dem_section(m, r, q.x0, q.yc);
+      out[q.metric] = std::abs(q.moment ? sec.M : sec.V) * 1e-3;
+    }
+    return out;
+  };
+  const auto md = metrics(rd, wd), ma = metrics(ra, wa);
+  const compare::DemBars bars = compare::dem_bars(m, ra, ai.energy_norm_error, wa, {}, cuts);
+  int above_round_off = 0;
+  for (const auto& [k, v] : md) {
+    ASSERT_TRUE(bars.metric.count(k)) << k;
+    const double err = std::abs(ma.at(k) - v), own = di.refinement_change * std::abs(v);
+    EXPECT_LE(err, bars.metric.at(k) + own) << k;
+    above_round_off += err > 100 * own;
+    std::printf("%-22s error %.3g  bar %.3g\n", k.c_str(), err, bars.metric.at(k));
+  }
+  EXPECT_GE(above_round_off, 5) << "the test needs errors above the direct solve's round-off";
+}
+
+// Through compare_case: with the iterative solve every DEM force and stress metric is converged,
+// with a finite bar, and within it of the direct solve's value; the field errors carry the FEM's
+// bar plus the DEM's.
+TEST(StaticAmg, CompareGivesEveryForceMetricItsBar) {
+  Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  s.fem.refinements = 3;
+  compare::CompareOptions o;
+  const compare::CaseComparison d = compare::compare_case(s, 0.715, o);
+  s.dem.static_solver = DemStaticSolver::amg;
+  const compare::CaseComparison a = compare::compare_case(s, 0.715, o);
+  int forces = 0;
+  for (const auto& [k, v] : a.dem_metrics) {
+    const Verdict& va = a.dem_verdicts.at(k);
+    EXPECT_EQ(va.status, Status::converged) << k << ": " << va.reason;
+    ASSERT_TRUE(std::isfinite(va.error_estimate)) << k;
+    const Verdict& vd = d.dem_verdicts.at(k);
+    EXPECT_LE(std::abs(v - d.dem_metrics.at(k)), va.error_estimate + vd.error_estimate) << k;
+    forces += k.find("_mm") == std::string::npos;
+  }
+  EXPECT_GE(forces, 10);
+  for (const auto& [k, v] : a.comparison_verdicts)
+    if (d.comparison_verdicts.at(k).gateable()) {
+      EXPECT_TRUE(v.gateable()) << k << ": " << v.reason;
+      EXPECT_GE(v.error_estimate, d.comparison_verdicts.at(k).error_estimate) << k;
+    }
 }
 
 // The key: default direct, "amg" taken, anything else refused naming file and key (tied DOFs,

@@ -1,0 +1,128 @@
+#include "compare/bars.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "dem/stress.h"
+
+namespace bbm::compare {
+
+// Resultants of the bond forces the right part exerts on the left part across x = x0, about
+// (x0, yc): N, V [N] and M [N m], counter-clockwise (sagging) positive, as the FEM's.
+fem::Sampler::Resultants dem_section(const dem::Model& m, const dem::Result& r, double x0,
+                                     double yc) {
+  fem::Sampler::Resultants out;
+  const auto& B = m.bonds;
+  const auto& p = m.particles;
+  for (int b = 0; b < B.size(); ++b) {
+    const int i = B.i[b], j = B.j[b];
+    const bool i_left = p.x[i] < x0, j_left = p.x[j] < x0;
+    if (i_left == j_left) continue;
+    const double c = B.c[b], s = B.s[b];
+    // Local end forces the nodes exert on the bond (see model.cc): node i (-N, V, Mi),
+    // node j (N, -V, Mj). The bond acts on its particle with the opposite.
+    double fl0, fl1, ml;
+    int left;
+    if (i_left) {
+      left = i;
+      fl0 = -r.bonds.N[b];
+      fl1 = r.bonds.V[b];
+      ml = r.bonds.Mi[b];
+    } else {
+      left = j;
+      fl0 = r.bonds.N[b];
+      fl1 = -r.bonds.V[b];
+      ml = r.bonds.Mj[b];
+    }
+    const double Fx = -(c * fl0 - s * fl1), Fy = -(s * fl0 + c * fl1), M = -ml;
+    out.N += Fx;
+    out.V += Fy;
+    out.M += M + (p.x[left] - x0) * Fy - (p.y[left] - yc) * Fx;
+  }
+  return out;
+}
+
+
+DemBars dem_bars(const dem::Model& m, const dem::Result& r, double energy_error,
+                 const WindowedDem& w, const std::map<std::string, int>& window_particles,
+                 const std::vector<CutQuestion>& cuts) {
+  DemBars out;
+  const dem::ForceBars fb = dem::force_bars(m, r, energy_error);
+  // Window averages weigh the tiles' stresses by overlap area (>= 0): the same average of the
+  // tiles' bars bounds the window's error; txy = (xy + yx) / 2 gets (bar_xy + bar_yx) / 2.
+  if (!w.windows.empty()) out.field = dem::window_stress(m, fb.consistent, w.windows);
+  for (int k = 0; k < m.particles.size(); ++k)
+    out.eq10.push_back({fb.stress.xx[k], fb.stress.yy[k], 0.5 * (fb.stress.xy[k] + fb.stress.yx[k])});
+  // An extreme over the body moves by at most the largest bar of its component (its place may
+  // move; the value cannot move further).
+  const auto largest = [](const std::vector<std::array<double, 3>>& f, int comp) {
+    double b = 0;
+    for (const auto& v : f) b = std::max(b, v[comp]);
+    return b;
+  };
+  for (const ExtremeSpec& e : extreme_specs()) {
+    if (!out.field.empty()) out.metric[e.metric] = largest(out.field, e.comp) * 1e-6;
+    out.metric[eq10_name(e.metric)] = largest(out.eq10, e.comp) * 1e-6;
+  }
+  for (const auto& [name, k] : window_particles)
+    if (w.window_of[k] >= 0) out.metric[name] = out.field[w.window_of[k]][0] * 1e-6;
+  for (const auto& [name, box] : w.bands)
+    out.metric[name] = dem::window_stress(m, fb.consistent, {box}).front()[0] * 1e-6;
+  double smax = 0, smin = 0, tmax = 0;
+  for (int b = 0; b < m.bonds.size(); ++b) {
+    smax = std::max(smax, fb.bonds.sigma_max[b]);
+    smin = std::max(smin, fb.bonds.sigma_min[b]);
+    tmax = std::max(tmax, fb.bonds.tau[b]);
+  }
+  out.metric["bond_sigma_max_mpa"] = smax * 1e-6;
+  out.metric["bond_sigma_min_mpa"] = smin * 1e-6;
+  out.metric["bond_tau_max_mpa"] = tmax * 1e-6;
+  out.metric["bonds_broken"] = fb.uncertain_breaks;
+  for (const CutQuestion& q : cuts) {
+    const dem::SectionBars s = dem::section_bars(m, fb, q.x0, q.yc);
+    out.metric[q.metric] = q.moment ? s.M * 1e-3 : s.V * 1e-3;
+  }
+  return out;
+}
+
+namespace {
+// max over the used entries of |bar| (tau counted twice, as field_error does), and the weighted
+// L2 norm of the bars over that of the FEM field, and its max over the FEM's largest.
+std::array<double, 2> error_bar(const std::vector<std::array<double, 3>>& bar,
+                                const std::vector<std::array<double, 3>>& fem,
+                                const std::vector<char>& use, const std::vector<double>& weight) {
+  double num = 0, den = 0, worst = 0, biggest = 0;
+  for (size_t i = 0; i < bar.size() && i < fem.size(); ++i) {
+    if (!use[i]) continue;
+    const double e2 = bar[i][0] * bar[i][0] + bar[i][1] * bar[i][1] + 2 * bar[i][2] * bar[i][2];
+    const double f2 = fem[i][0] * fem[i][0] + fem[i][1] * fem[i][1] + 2 * fem[i][2] * fem[i][2];
+    const double wt = weight.empty() ? 1.0 : weight[i];
+    num += wt * e2;
+    den += wt * f2;
+    worst = std::max(worst, std::sqrt(e2));
+    biggest = std::max(biggest, std::sqrt(f2));
+  }
+  if (!(den > 0)) return {NAN, NAN};
+  return {std::sqrt(num / den), worst / biggest};
+}
+}  // namespace
+
+std::map<std::string, double> field_error_bars(const DemBars& b, const WindowedDem& w,
+                                               const FemFields& fem) {
+  std::vector<double> area;
+  for (const dem::Window& win : w.windows) area.push_back(win.area());
+  std::map<std::string, double> out;
+  if (!b.field.empty() && fem.window.size() == b.field.size()) {
+    const auto e = error_bar(b.field, fem.window, w.compared, area);
+    out["field_l2_rel"] = e[0];
+    out["field_max_rel"] = e[1];
+  }
+  if (fem.disc.size() == b.eq10.size() && w.eq10_compared.size() == b.eq10.size()) {
+    const auto e = error_bar(b.eq10, fem.disc, w.eq10_compared, {});
+    out["field_l2_rel_eq10"] = e[0];
+    out["field_max_rel_eq10"] = e[1];
+  }
+  return out;
+}
+
+}  // namespace bbm::compare
