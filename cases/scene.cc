@@ -64,7 +64,12 @@ const char* dem_solver_name(DemSolver s) {
 }
 
 const char* dem_static_solver_name(DemStaticSolver s) {
-  return s == DemStaticSolver::direct ? "direct" : "amg";
+  switch (s) {
+    case DemStaticSolver::direct: return "direct";
+    case DemStaticSolver::amg: return "amg";
+    case DemStaticSolver::automatic: return "auto";
+  }
+  return "?";
 }
 
 double estimated_particles(const Scene& s) {
@@ -281,8 +286,10 @@ Scene parse_scene(const std::string& text, const std::string& file,
         "solver", DemSolver::static_solve,
         {{"static", DemSolver::static_solve}, {"explicit", DemSolver::explicit_dynamics}});
     s.dem.static_solver = d.choice<DemStaticSolver>(
-        "static_solver", DemStaticSolver::direct,
-        {{"direct", DemStaticSolver::direct}, {"amg", DemStaticSolver::amg}});
+        "static_solver", DemStaticSolver::automatic,
+        {{"auto", DemStaticSolver::automatic},
+         {"direct", DemStaticSolver::direct},
+         {"amg", DemStaticSolver::amg}});
     s.dem.bond_tolerance = d.number(
         "bond_tolerance", 0.02, [](double v) { return v >= 0.0 && v <= 0.2; }, "in [0, 0.2]");
     s.dem.small_radius = d.number(

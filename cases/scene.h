@@ -35,7 +35,7 @@ const char* dem_solver_name(DemSolver s);
 
 // The static solve's linear solver: direct (CHOLMOD supernodal LL^T) or PCG with a
 // smoothed-aggregation multigrid preconditioner (dem/static_amg.h; loaded on demand).
-enum class DemStaticSolver { direct, amg };
+enum class DemStaticSolver { direct, amg, automatic };  // "auto": by size (dem/static_amg.h)
 const char* dem_static_solver_name(DemStaticSolver s);
 
 // Explicit scheme: central differences (velocity Verlet) or eqs. (2)-(4) as printed.
@@ -134,7 +134,7 @@ struct DemSettings {
   double spacing = 0.0;  // centre distance of neighbouring equal discs (= 2 r) [m]
   std::vector<double> lambdas;  // bond height coefficient(s); lambdas[0] is "the" lambda
   DemSolver solver = DemSolver::static_solve;
-  DemStaticSolver static_solver = DemStaticSolver::direct;
+  DemStaticSolver static_solver = DemStaticSolver::automatic;
   double bond_tolerance = 0.02;  // bond if distance <= (1 + tol) (r1 + r2)
   double small_radius = 0.4;     // square_centered: centre-disc radius / r (PAPER_NOTES)
   DemIntegrator integrator = DemIntegrator::central_difference;

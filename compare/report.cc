@@ -106,8 +106,11 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
               {"displacement_verdict", verdict_json(run.displacement)},
               {"force_verdict", verdict_json(run.force)}};
   if (run.failed()) j["dem"]["failure"] = run.failure;
-  if (s.dem.solver == DemSolver::static_solve)
-    j["dem"]["static_solver"] = dem_static_solver_name(s.dem.static_solver);
+  if (s.dem.solver == DemSolver::static_solve) {
+    // The solve that ran ("auto" resolves by size, dem/static_amg.h) and, for "auto", the ask.
+    j["dem"]["static_solver"] = dem_static_solver_name(run.model.static_solver);
+    if (s.dem.static_solver == DemStaticSolver::automatic) j["dem"]["static_solver_asked"] = "auto";
+  }
   if (std::isfinite(run.backward_error)) j["dem"]["backward_error"] = run.backward_error;
   if (run.explicit_details) {
     const dem::ExplicitRun& e = *run.explicit_details;

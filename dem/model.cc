@@ -230,6 +230,9 @@ Model build_model(Particles particles, const BondList& list, const Scene& scene,
   m.supports = scene.supports;
   m.tiles = power_tiles(m.particles, m.body);
   check_mechanisms(m);
+  // "auto": the cheaper solve for the size (dem/static_amg.h, kAutoAmgParticles); the iterative
+  // one takes no ties, so a rotating bearing plate keeps the direct one.
+  m.static_solver = resolve_static_solver(m.static_solver, m.particles.size(), !m.ties.empty());
   return m;
 }
 

@@ -69,7 +69,8 @@ struct Model {
   Geometry body;                     // the scene's rectangle
   std::array<SupportKind, 4> supports{};  // by edge
   Tiles tiles;                       // power cells of the particles (dem/stress.h)
-  DemStaticSolver static_solver = DemStaticSolver::direct;  // scene.dem.static_solver
+  // scene.dem.static_solver, "auto" resolved by build_model to direct or amg
+  DemStaticSolver static_solver = DemStaticSolver::direct;
 
   int dofs() const { return 3 * particles.size(); }
 };

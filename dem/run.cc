@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "dem/diagnostics.h"
+#include "dem/static_amg.h"
 #include "dem/vtk_output.h"
 
 namespace bbm::dem {
@@ -115,6 +116,15 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
       run.force = run.displacement;
       run.force.error_estimate = rel;  // relative; compare.cc multiplies by each value
       run.force.reason += " (for forces and stresses error_estimate is that relative change)";
+    }
+    if (scene.dem.static_solver == DemStaticSolver::automatic) {
+      const std::string why = std::string("dem.static_solver = \"auto\" chose ") +
+                              dem_static_solver_name(run.model.static_solver) + " for " +
+                              std::to_string(run.model.particles.size()) +
+                              " particles (the iterative solve from " +
+                              std::to_string(kAutoAmgParticles) + "): ";
+      run.displacement.reason = why + run.displacement.reason;
+      run.force.reason = why + run.force.reason;
     }
     run.result.wall_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

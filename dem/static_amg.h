@@ -29,6 +29,16 @@ namespace bbm::dem {
 constexpr double kAmgEnergyTolerance = 1e-10;  // on eps_k: the direct solve's bar at 308k
                                                // particles (9.9e-11, README "Performance")
 constexpr int kAmgMaxIterations = 500;         // 15 are needed at 19k to 1M particles
+// dem.static_solver = "auto" takes this solve from this many particles on, the direct one below:
+// where the whole process breaks even (README, "Performance": the AMG run 1.06 of the direct one
+// at 308k particles, 0.87 at 1M; its library's load and MPI's start cost 0.2-0.5 s once).
+constexpr int kAutoAmgParticles = 400000;
+// What "auto" resolves to: amg from kAutoAmgParticles on without ties (the iterative solve takes
+// none), direct otherwise; direct and amg as asked.
+inline DemStaticSolver resolve_static_solver(DemStaticSolver asked, int particles, bool ties) {
+  if (asked != DemStaticSolver::automatic) return asked;
+  return particles >= kAutoAmgParticles && !ties ? DemStaticSolver::amg : DemStaticSolver::direct;
+}
 
 // K u = f with the held DOFs eliminated (kept as rows of the diagonal, right-hand side 0, so
 // every particle keeps its 3 DOFs for the multigrid's blocks). Throws SolverError when the

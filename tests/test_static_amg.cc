@@ -220,7 +220,11 @@ TEST(StaticAmg, CompareGivesEveryForceMetricItsBar) {
 // a rotating bearing plate, are refused at load too: tests/test_supports.cc).
 TEST(StaticAmg, SceneKeyAndRefusals) {
   const std::string& base = bbm::test::kSmallColumnToml;
-  EXPECT_EQ(parse_scene(base, "t.toml").dem.static_solver, DemStaticSolver::direct);
+  EXPECT_EQ(parse_scene(base, "t.toml").dem.static_solver, DemStaticSolver::automatic);
+  EXPECT_EQ(parse_scene(base + "static_solver = \"auto\"\n", "t.toml").dem.static_solver,
+            DemStaticSolver::automatic);
+  EXPECT_EQ(parse_scene(base + "static_solver = \"direct\"\n", "t.toml").dem.static_solver,
+            DemStaticSolver::direct);
   EXPECT_EQ(parse_scene(base + "static_solver = \"amg\"\n", "t.toml").dem.static_solver,
             DemStaticSolver::amg);
   try {
@@ -230,4 +234,24 @@ TEST(StaticAmg, SceneKeyAndRefusals) {
     EXPECT_EQ(e.file().rfind("bad.toml", 0), 0u) << e.file();  // the file, then its line
     EXPECT_EQ(e.key(), "dem.static_solver");
   }
+}
+
+// "auto" (the default): the direct solve below kAutoAmgParticles, the iterative one from there
+// on unless ties need the direct one; an explicit ask is kept at any size. Through build_model:
+// the shipped fixed beam (1 271 particles) solves directly, the same beam at 400k particles
+// (spacing 1/185 of the depth: 1 111 x 186 + 1 110 x 185 = 411 996 discs) iteratively.
+TEST(StaticAmg, AutoChoosesBySize) {
+  using S = DemStaticSolver;
+  EXPECT_EQ(resolve_static_solver(S::automatic, kAutoAmgParticles - 1, false), S::direct);
+  EXPECT_EQ(resolve_static_solver(S::automatic, kAutoAmgParticles, false), S::amg);
+  EXPECT_EQ(resolve_static_solver(S::automatic, kAutoAmgParticles, true), S::direct);
+  EXPECT_EQ(resolve_static_solver(S::amg, 10, false), S::amg);
+  EXPECT_EQ(resolve_static_solver(S::direct, 10 * kAutoAmgParticles, false), S::direct);
+  Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  ASSERT_EQ(s.dem.static_solver, S::automatic);
+  EXPECT_EQ(build_model(s, 0.715).static_solver, S::direct);
+  s.dem.spacing = s.geometry.height / 185.0;
+  const Model big = build_model(s, 0.715);
+  ASSERT_GE(big.particles.size(), kAutoAmgParticles);
+  EXPECT_EQ(big.static_solver, S::amg);
 }
