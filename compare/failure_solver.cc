@@ -45,6 +45,7 @@ SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
   dem::Model m;  // built once: the static solve here, then the explicit run below
   try {
     m = dem::build_model(s, s.dem.lambda());
+    m.static_solver = DemStaticSolver::direct;  // this study is of the direct solve's limits
     p.particles = static_cast<long>(m.particles.size());
     p.bonds = static_cast<long>(m.bonds.size());
     dem::StaticSolveInfo info;

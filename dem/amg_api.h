@@ -10,7 +10,9 @@ struct BbmAmgApi {
   int version;  // kBbmAmgApiVersion
   // The preconditioner of the symmetric positive definite matrix given in full (both triangles)
   // in compressed rows: n rows, `block` DOFs per node, `modes` near-null-space vectors in
-  // column-major order (n x modes). Returns nullptr and writes a message to err on failure.
+  // column-major order (n x modes). Each row's column indices ascending, rows contiguous; the
+  // matrix is viewed, not copied (version 2): ptr, col and val must outlive the handle and not
+  // change. Returns nullptr and writes a message to err on failure.
   void* (*create)(int n, const int* ptr, const int* col, const double* val, int block, int modes,
                   const double* null_space, char* err, int err_len);
   void (*apply)(void* handle, const double* r, double* z);  // z = M^-1 r (one V-cycle)
@@ -22,4 +24,4 @@ const BbmAmgApi* bbm_dem_amg_api();
 
 }  // extern "C"
 
-constexpr int kBbmAmgApiVersion = 1;
+constexpr int kBbmAmgApiVersion = 2;

@@ -67,10 +67,14 @@ void* create(int n, const int* ptr, const int* col, const double* val, int block
     h->map = std::make_unique<Epetra_Map>(n, 0, *h->comm);
     std::vector<int> len(n);
     for (int i = 0; i < n; ++i) len[i] = ptr[i + 1] - ptr[i];
-    h->A = std::make_unique<Epetra_CrsMatrix>(Copy, *h->map, len.data(), true);
+    // A view of the caller's rows, not a copy (amg_api.h: they outlive the handle): one process
+    // holds all rows, so the column map is the row map and the indices are already local; the
+    // rows are sorted and contiguous, so FillComplete neither moves nor reorders them. At 10^6
+    // particles the copy cost 0.9-2.4 s and 1 GB of fresh pages (README, "Performance").
+    h->A = std::make_unique<Epetra_CrsMatrix>(View, *h->map, *h->map, len.data());
     for (int i = 0; i < n; ++i)
-      if (h->A->InsertGlobalValues(i, len[i], const_cast<double*>(val + ptr[i]),
-                                   const_cast<int*>(col + ptr[i])) < 0)
+      if (h->A->InsertMyValues(i, len[i], const_cast<double*>(val + ptr[i]),
+                               const_cast<int*>(col + ptr[i])) < 0)
         throw std::runtime_error("Epetra refused row " + std::to_string(i));
     if (h->A->FillComplete() != 0) throw std::runtime_error("Epetra FillComplete failed");
     h->null_space.assign(null_space, null_space + static_cast<size_t>(n) * modes);

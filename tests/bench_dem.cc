@@ -139,7 +139,12 @@ namespace {
 
 // The fixed beam (6 m x 1 m, square_centered) with n cells across the depth: n = 40, 80, 160,
 // 289 give 19 481, 77 361, 308 321 and about 10^6 particles.
-Model beam_cells(int n) { return build_model(fixed_beam(1.0 / n), 0.715); }
+// The direct solve unless a benchmark asks for the iterative one ("auto" would take it at 1M).
+Model beam_cells(int n) {
+  Model m = build_model(fixed_beam(1.0 / n), 0.715);
+  m.static_solver = DemStaticSolver::direct;
+  return m;
+}
 
 // The static solve. Arg 1 = 0: what it was before issue 13 (Eigen SimplicialLDLT of the same
 // assembled free-free block, the solve and one refinement step, as the cherry-picked 4328c69);
@@ -182,8 +187,9 @@ BENCHMARK(BM_StaticSolveOldNew)
 // stated relative error bar of the translations, and their error against the direct solution.
 void BM_StaticSolveDirectAmg(benchmark::State& st) {
   Model m = beam_cells(static_cast<int>(st.range(0)));
-  const bool amg = st.range(1) == 1;
-  const Eigen::VectorXd ref = amg ? solve_static(m) : Eigen::VectorXd();
+  // Arg 1 = 2: the iterative solve timed alone (no direct reference, for repeated passes).
+  const bool amg = st.range(1) >= 1, check = st.range(1) == 1;
+  const Eigen::VectorXd ref = check ? solve_static(m) : Eigen::VectorXd();
   if (amg) m.static_solver = DemStaticSolver::amg;
   StaticSolveInfo info;
   Eigen::VectorXd u;
@@ -198,6 +204,7 @@ void BM_StaticSolveDirectAmg(benchmark::State& st) {
     st.counters["setup_s"] = info.setup_s;
     st.counters["iterate_s"] = info.iterate_s;
     st.counters["stated_rel_error"] = info.iterative_error;
+    if (!check) return;
     double en = 0, un = 0;  // translations, as the stated bar (dem/static_amg.h)
     for (int d = 0; d < m.dofs(); ++d)
       if (d % 3 != 2) {
@@ -211,7 +218,7 @@ void BM_StaticSolveDirectAmg(benchmark::State& st) {
 }
 BENCHMARK(BM_StaticSolveDirectAmg)
     ->Args({40, 0})->Args({40, 1})->Args({80, 0})->Args({80, 1})->Args({160, 0})->Args({160, 1})
-    ->Args({289, 0})->Args({289, 1})
+    ->Args({289, 0})->Args({289, 1})->Args({40, 2})->Args({160, 2})->Args({289, 2})
     ->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true)->Unit(benchmark::kSecond);
 
 // The factorisation alone with CHOLMOD's own counts (flops, nonzeros of L) per size: the growth
