@@ -54,6 +54,20 @@ bool strictly_inside(const Polygon& poly, double nx, double ny, double c) {
 }  // namespace
 
 double area_in_box(const Polygon& poly, double x0, double x1, double y0, double y1) {
+  // Most tiles a window's search finds lie wholly inside it or wholly outside: then the four
+  // clips would copy the polygon unchanged (every vertex strictly inside each half-plane) or
+  // drop every vertex (all strictly beyond one edge), so the answer is the tile's own area or 0,
+  // with the same bits, without clipping (at 10^6 particles the clips took a third of a run).
+  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
+  for (const auto& v : poly) {
+    xmin = std::min(xmin, v[0]);
+    xmax = std::max(xmax, v[0]);
+    ymin = std::min(ymin, v[1]);
+    ymax = std::max(ymax, v[1]);
+  }
+  if (xmax < x0 || xmin > x1 || ymax < y0 || ymin > y1) return 0.0;
+  if (xmin > x0 && xmax < x1 && ymin > y0 && ymax < y1)
+    return poly.size() < 3 ? 0.0 : polygon_area(poly);
   Polygon q = clip(poly, -1, 0, -x0);
   q = clip(q, 1, 0, x1);
   q = clip(q, 0, -1, -y0);
