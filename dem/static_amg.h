@@ -30,9 +30,11 @@ constexpr double kAmgEnergyTolerance = 1e-10;  // on eps_k: the direct solve's b
                                                // particles (9.9e-11, README "Performance")
 constexpr int kAmgMaxIterations = 500;         // 15 are needed at 19k to 1M particles
 // dem.static_solver = "auto" takes this solve from this many particles on, the direct one below:
-// where the whole process breaks even (README, "Performance": the AMG run 1.06 of the direct one
-// at 308k particles, 0.87 at 1M; its library's load and MPI's start cost 0.2-0.5 s once).
-constexpr int kAutoAmgParticles = 400000;
+// where the whole process breaks even on the fixed beam (README, "Performance": `bbm run --only
+// dem`, the AMG run 1.38 of the direct one at 308k particles and 0.68 at 1M, paired; about 530k
+// interpolated in log-log). The AMG's fixed costs (its library's load, MPI's start, the force
+// bars' window pass) are what the direct solve saves on the smaller lattices.
+constexpr int kAutoAmgParticles = 500000;
 // What "auto" resolves to: amg from kAutoAmgParticles on without ties (the iterative solve takes
 // none), direct otherwise; direct and amg as asked.
 inline DemStaticSolver resolve_static_solver(DemStaticSolver asked, int particles, bool ties) {

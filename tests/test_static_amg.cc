@@ -238,8 +238,8 @@ TEST(StaticAmg, SceneKeyAndRefusals) {
 
 // "auto" (the default): the direct solve below kAutoAmgParticles, the iterative one from there
 // on unless ties need the direct one; an explicit ask is kept at any size. Through build_model:
-// the shipped fixed beam (1 271 particles) solves directly, the same beam at 400k particles
-// (spacing 1/185 of the depth: 1 111 x 186 + 1 110 x 185 = 411 996 discs) iteratively.
+// the shipped fixed beam (1 271 particles) solves directly, the same beam at 500k particles
+// (spacing 1/205 of the depth: 1 231 x 206 + 1 230 x 205 = 505 736 discs) iteratively.
 TEST(StaticAmg, AutoChoosesBySize) {
   using S = DemStaticSolver;
   EXPECT_EQ(resolve_static_solver(S::automatic, kAutoAmgParticles - 1, false), S::direct);
@@ -250,7 +250,7 @@ TEST(StaticAmg, AutoChoosesBySize) {
   Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
   ASSERT_EQ(s.dem.static_solver, S::automatic);
   EXPECT_EQ(build_model(s, 0.715).static_solver, S::direct);
-  s.dem.spacing = s.geometry.height / 185.0;
+  s.dem.spacing = s.geometry.height / 205.0;
   const Model big = build_model(s, 0.715);
   ASSERT_GE(big.particles.size(), kAutoAmgParticles);
   EXPECT_EQ(big.static_solver, S::amg);
