@@ -85,40 +85,18 @@ DemBars dem_bars(const dem::Model& m, const dem::Result& r, double energy_error,
   return out;
 }
 
-namespace {
-// max over the used entries of |bar| (tau counted twice, as field_error does), and the weighted
-// L2 norm of the bars over that of the FEM field, and its max over the FEM's largest.
-std::array<double, 2> error_bar(const std::vector<std::array<double, 3>>& bar,
-                                const std::vector<std::array<double, 3>>& fem,
-                                const std::vector<char>& use, const std::vector<double>& weight) {
-  double num = 0, den = 0, worst = 0, biggest = 0;
-  for (size_t i = 0; i < bar.size() && i < fem.size(); ++i) {
-    if (!use[i]) continue;
-    const double e2 = bar[i][0] * bar[i][0] + bar[i][1] * bar[i][1] + 2 * bar[i][2] * bar[i][2];
-    const double f2 = fem[i][0] * fem[i][0] + fem[i][1] * fem[i][1] + 2 * fem[i][2] * fem[i][2];
-    const double wt = weight.empty() ? 1.0 : weight[i];
-    num += wt * e2;
-    den += wt * f2;
-    worst = std::max(worst, std::sqrt(e2));
-    biggest = std::max(biggest, std::sqrt(f2));
-  }
-  if (!(den > 0)) return {NAN, NAN};
-  return {std::sqrt(num / den), worst / biggest};
-}
-}  // namespace
-
 std::map<std::string, double> field_error_bars(const DemBars& b, const WindowedDem& w,
                                                const FemFields& fem) {
   std::vector<double> area;
   for (const dem::Window& win : w.windows) area.push_back(win.area());
   std::map<std::string, double> out;
   if (!b.field.empty() && fem.window.size() == b.field.size()) {
-    const auto e = error_bar(b.field, fem.window, w.compared, area);
+    const auto e = relative_field_norms(b.field, fem.window, w.compared, area);
     out["field_l2_rel"] = e[0];
     out["field_max_rel"] = e[1];
   }
   if (fem.disc.size() == b.eq10.size() && w.eq10_compared.size() == b.eq10.size()) {
-    const auto e = error_bar(b.eq10, fem.disc, w.eq10_compared, {});
+    const auto e = relative_field_norms(b.eq10, fem.disc, w.eq10_compared, {});
     out["field_l2_rel_eq10"] = e[0];
     out["field_max_rel_eq10"] = e[1];
   }

@@ -443,6 +443,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     // Field errors (computed on every level, so they carry the FEM study's estimate) and the
     // paired extremes with their places, on the finest level.
     const Verdict& dv = c.dem.force;
+    const std::map<std::string, double> field_bars =
+        bars ? field_error_bars(*bars, wd, fields) : std::map<std::string, double>{};
     for (const char* k : {"field_l2_rel", "field_max_rel", "field_l2_rel_eq10",
                           "field_max_rel_eq10"}) {
       const auto it = c.fem.metrics.find(std::string("cmp_") + k);
@@ -454,9 +456,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
       if (v.gateable()) {
         v.error_estimate = c.fem_verdicts.at(it->first).error_estimate;
         if (bars) {  // the DEM's own bar on the field error adds (triangle inequality)
-          const auto fb = field_error_bars(*bars, wd, fields);
-          const auto b = fb.find(k);
-          if (b == fb.end() || !std::isfinite(b->second))
+          const auto b = field_bars.find(k);
+          if (b == field_bars.end() || !std::isfinite(b->second))
             v = Verdict::with_reason(Status::undetermined,
                                      "no error bar is derived for this field error of an "
                                      "iterative solve");

@@ -197,16 +197,14 @@ void windowed_dem_metrics(const WindowedDem& w, std::map<std::string, double>& o
   for (const auto& [name, v] : w.band_field) out[name] = v[0] * 1e-6;
 }
 
-namespace {
-// Relative L2 and max error of `dem` against `fem` over the entries with use[i], weighted by
-// `weight` (window areas; 1 per particle for eq. (10)); tau counts twice (the tensor's norm).
-std::array<double, 2> field_error(const std::vector<std::array<double, 3>>& dem,
-                                  const std::vector<std::array<double, 3>>& fem,
-                                  const std::vector<char>& use, const std::vector<double>& weight) {
+std::array<double, 2> relative_field_norms(const std::vector<std::array<double, 3>>& err,
+                                           const std::vector<std::array<double, 3>>& fem,
+                                           const std::vector<char>& use,
+                                           const std::vector<double>& weight) {
   double num = 0, den = 0, worst = 0, biggest = 0;
-  for (size_t i = 0; i < dem.size(); ++i) {
+  for (size_t i = 0; i < err.size() && i < fem.size(); ++i) {
     if (!use[i]) continue;
-    const double d[3] = {dem[i][0] - fem[i][0], dem[i][1] - fem[i][1], dem[i][2] - fem[i][2]};
+    const auto& d = err[i];
     const double e2 = d[0] * d[0] + d[1] * d[1] + 2 * d[2] * d[2];
     const double f2 = fem[i][0] * fem[i][0] + fem[i][1] * fem[i][1] + 2 * fem[i][2] * fem[i][2];
     const double wt = weight.empty() ? 1.0 : weight[i];
@@ -217,6 +215,17 @@ std::array<double, 2> field_error(const std::vector<std::array<double, 3>>& dem,
   }
   if (!(den > 0)) return {NAN, NAN};
   return {std::sqrt(num / den), worst / biggest};
+}
+
+namespace {
+// Relative L2 and max error of `dem` against `fem` over the entries with use[i].
+std::array<double, 2> field_error(const std::vector<std::array<double, 3>>& dem,
+                                  const std::vector<std::array<double, 3>>& fem,
+                                  const std::vector<char>& use, const std::vector<double>& weight) {
+  std::vector<std::array<double, 3>> err(dem.size());
+  for (size_t i = 0; i < dem.size() && i < fem.size(); ++i)
+    err[i] = {dem[i][0] - fem[i][0], dem[i][1] - fem[i][1], dem[i][2] - fem[i][2]};
+  return relative_field_norms(err, fem, use, weight);
 }
 }  // namespace
 

@@ -82,6 +82,14 @@ void windowed_dem_metrics(const WindowedDem& w, std::map<std::string, double>& o
 // of window_particles, and the field errors against the DEM (cmp_field_l2_rel,
 // cmp_field_max_rel on the windows, cmp_field_l2_rel_eq10 on the discs). Keeps the level's
 // window and disc fields in `fields` (the last call is the finest level).
+// The weighted L2 norm of an error field over that of `fem`, and its largest entry over the FEM's
+// largest, over the entries with use[i] (weights: window areas; empty: 1 each); tau counts
+// twice (the tensor's norm). NaN when the FEM field is zero there.
+std::array<double, 2> relative_field_norms(const std::vector<std::array<double, 3>>& err,
+                                           const std::vector<std::array<double, 3>>& fem,
+                                           const std::vector<char>& use,
+                                           const std::vector<double>& weight);
+
 struct FemFields {
   std::vector<std::array<double, 3>> window, disc;
 };
