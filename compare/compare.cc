@@ -303,7 +303,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     c.dem_metrics["m_mid_knm"] = std::abs(dem_section(m, r, pr.cut_mid - sh, pr.yc).M) * 1e-3;
     c.dem_metrics["m_end_knm"] = std::abs(dem_section(m, r, pr.cut_end - sh, pr.yc).M) * 1e-3;
   }
-  // An iterative solve bounds ||u - u*||_K: every force and stress metric gets its own bar.
+  // An iterative static solve or a converged explicit run bounds ||u - u*||_K: every force and
+  // stress metric gets its own bar.
   std::optional<DemBars> bars;
   if (dem_answers && std::isfinite(c.dem.energy_error) && c.dem.force.gateable()) {
     const double sh = pr.dem_shift;
@@ -319,12 +320,14 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
       const auto it = bars->metric.find(k);
       if (it == bars->metric.end() || !std::isfinite(it->second)) {
         vd = Verdict::with_reason(Status::undetermined,
-                                  "no error bar is derived for this metric of an iterative solve");
+                                  "no error bar is derived for this metric from the energy norm");
       } else {
         vd.error_estimate = it->second;
         std::ostringstream why;
-        why << std::setprecision(3) << "iterative static solve: bar from its energy-norm error "
-            << c.dem.energy_error << " J^1/2 through each bond's stiffness (dem/force_bounds.h)";
+        why << std::setprecision(3)
+            << (c.dem.explicit_details ? "explicit run" : "iterative static solve")
+            << ": bar from its energy-norm error " << c.dem.energy_error
+            << " J^1/2 through each bond's stiffness (dem/force_bounds.h)";
         vd.reason = why.str();
       }
     }
@@ -459,8 +462,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
           const auto b = field_bars.find(k);
           if (b == field_bars.end() || !std::isfinite(b->second))
             v = Verdict::with_reason(Status::undetermined,
-                                     "no error bar is derived for this field error of an "
-                                     "iterative solve");
+                                     "no error bar is derived for this field error from the "
+                                     "energy norm");
           else
             v.error_estimate += b->second;
         }
