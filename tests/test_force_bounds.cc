@@ -179,6 +179,44 @@ TEST(ForceBounds, BarsAreAttainedOnASingleBond) {
   }
 }
 
+// The consistent stress of a held particle takes its reactions at the support point, so its
+// bar's coefficient is the contact's arm minus the support point's (force_bounds.cc). One bond in
+// a rectangle, its left particle clamped on the left edge: the force on the clamped end is a
+// function of the free end's DOFs whose worst case reaches its bar (k_00 = k_01 k_11^-1 k_10, the
+// clamped bond being statically determinate), so xx and xy of the clamped particle's consistent
+// stress attain their bars too.
+TEST(ForceBounds, BarsAreAttainedAtAClampedParticle) {
+  Scene s;
+  s.file = "one bond in a box";
+  s.material.young = 30e9;
+  s.material.poisson = 0.25;
+  s.geometry.width = 0.2;
+  s.geometry.height = 0.1;
+  s.geometry.thickness = 0.8;
+  Particles p;
+  p.add(0.05, 0.05, 0.05);
+  p.add(0.15, 0.05, 0.05);
+  BondList bl;
+  bl.i.push_back(0);
+  bl.j.push_back(1);
+  p.edge[static_cast<int>(Edge::left)] = {0};
+  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
+  const Model m = build_model(std::move(p), bl, s, 0.7);
+  ASSERT_EQ(m.tiles.area.size(), 2u);
+  const Result zero = post_process(m, Eigen::VectorXd::Zero(m.dofs()));
+  const std::vector<int> free{3, 4, 5};
+  const std::pair<Functional, std::function<double(const ForceBars&)>> cases[] = {
+      {[](const Result& r) { return r.consistent.xx[0]; },
+       [](const ForceBars& f) { return f.consistent.xx[0]; }},
+      {[](const Result& r) { return r.consistent.xy[0]; },
+       [](const ForceBars& f) { return f.consistent.xy[0]; }}};
+  int n = 0;
+  for (const auto& [phi, bar] : cases) {
+    const auto [value, E] = worst_case(m, phi, free);
+    EXPECT_NEAR(std::abs(value) / bar(force_bars(m, zero, E)), 1.0, 1e-9) << "case " << n++;
+  }
+}
+
 TEST(ForceBounds, EveryBarHoldsAtItsWorstCaseError) {
   check_worst_cases(build_model(test::fixed_beam_scene(0.1), 0.715), "square_centered");
   check_worst_cases(hexagonal_with_anchors(), "hexagonal with wall anchors");
