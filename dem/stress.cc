@@ -37,12 +37,6 @@ void clip_into(const Polygon& poly, double nx, double ny, double c, Polygon& out
   }
 }
 
-Polygon clip(const Polygon& poly, double nx, double ny, double c) {
-  Polygon out;
-  clip_into(poly, nx, ny, c, out);
-  return out;
-}
-
 // Whether every vertex lies strictly inside n . x < c: then clip_into would copy `poly` as it is
 // (no vertex dropped, no edge crossing), so the clip can be skipped with the same bits.
 bool strictly_inside(const Polygon& poly, double nx, double ny, double c) {
@@ -68,11 +62,14 @@ double area_in_box(const Polygon& poly, double x0, double x1, double y0, double 
   if (xmax < x0 || xmin > x1 || ymax < y0 || ymin > y1) return 0.0;
   if (xmin > x0 && xmax < x1 && ymin > y0 && ymax < y1)
     return poly.size() < 3 ? 0.0 : polygon_area(poly);
-  Polygon q = clip(poly, -1, 0, -x0);
-  q = clip(q, 1, 0, x1);
-  q = clip(q, 0, -1, -y0);
-  q = clip(q, 0, 1, y1);
-  return q.size() < 3 ? 0.0 : polygon_area(q);
+  // The tiles a window's edge crosses: clipped through two buffers kept by the thread (the same
+  // arithmetic as four fresh clips, without their allocations).
+  thread_local Polygon a, b;
+  clip_into(poly, -1, 0, -x0, a);
+  clip_into(a, 1, 0, x1, b);
+  clip_into(b, 0, -1, -y0, a);
+  clip_into(a, 0, 1, y1, b);
+  return b.size() < 3 ? 0.0 : polygon_area(b);
 }
 
 Tiles power_tiles(const Particles& p, const Geometry& body) {
@@ -239,6 +236,19 @@ std::vector<std::array<double, 3>> window_stress(const Model& m, const ParticleS
   auto bx = [&](double x) { return std::clamp(static_cast<int>(x / cell), 0, gx - 1); };
   auto by = [&](double y) { return std::clamp(static_cast<int>(y / cell), 0, gy - 1); };
   for (int k = 0; k < p.size(); ++k) bucket[by(p.y[k]) * gx + bx(p.x[k])].push_back(k);
+  // Each tile's bounding box, once: most candidates lie strictly outside a window (area 0) or
+  // strictly inside it (its own area), as area_in_box would find with the same bits.
+  std::vector<std::array<double, 4>> box(p.size());
+  for (int k = 0; k < p.size(); ++k) {
+    std::array<double, 4> bb{INFINITY, -INFINITY, INFINITY, -INFINITY};
+    for (const auto& v : m.tiles.cell[k]) {
+      bb[0] = std::min(bb[0], v[0]);
+      bb[1] = std::max(bb[1], v[0]);
+      bb[2] = std::min(bb[2], v[1]);
+      bb[3] = std::max(bb[3], v[1]);
+    }
+    box[k] = bb;
+  }
   for (size_t q = 0; q < w.size(); ++q) {
     const Window& win = w[q];
     const double cx = 0.5 * (win.x0 + win.x1), cy = 0.5 * (win.y0 + win.y1);
@@ -246,7 +256,11 @@ std::vector<std::array<double, 3>> window_stress(const Model& m, const ParticleS
     for (int j = std::max(0, by(cy) - 1); j <= std::min(gy - 1, by(cy) + 1); ++j)
       for (int i = std::max(0, bx(cx) - 1); i <= std::min(gx - 1, bx(cx) + 1); ++i)
         for (int k : bucket[j * gx + i]) {
-          const double a = area_in_box(m.tiles.cell[k], win.x0, win.x1, win.y0, win.y1);
+          const auto& bb = box[k];
+          if (bb[1] < win.x0 || bb[0] > win.x1 || bb[3] < win.y0 || bb[2] > win.y1) continue;
+          const bool inside = bb[0] > win.x0 && bb[1] < win.x1 && bb[2] > win.y0 && bb[3] < win.y1;
+          const double a = inside ? m.tiles.area[k]
+                                  : area_in_box(m.tiles.cell[k], win.x0, win.x1, win.y0, win.y1);
           if (a <= 0) continue;
           sum[0] += a * s.xx[k];
           sum[1] += a * s.yy[k];
