@@ -48,22 +48,7 @@ bool strictly_inside(const Polygon& poly, double nx, double ny, double c) {
 }  // namespace
 
 double area_in_box(const Polygon& poly, double x0, double x1, double y0, double y1) {
-  // Most tiles a window's search finds lie wholly inside it or wholly outside: then the four
-  // clips would copy the polygon unchanged (every vertex strictly inside each half-plane) or
-  // drop every vertex (all strictly beyond one edge), so the answer is the tile's own area or 0,
-  // with the same bits, without clipping (at 10^6 particles the clips took a third of a run).
-  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY;
-  for (const auto& v : poly) {
-    xmin = std::min(xmin, v[0]);
-    xmax = std::max(xmax, v[0]);
-    ymin = std::min(ymin, v[1]);
-    ymax = std::max(ymax, v[1]);
-  }
-  if (xmax < x0 || xmin > x1 || ymax < y0 || ymin > y1) return 0.0;
-  if (xmin > x0 && xmax < x1 && ymin > y0 && ymax < y1)
-    return poly.size() < 3 ? 0.0 : polygon_area(poly);
-  // The tiles a window's edge crosses: clipped through two buffers kept by the thread (the same
-  // arithmetic as four fresh clips, without their allocations).
+  // Clipped through two buffers kept by the thread: no allocation after the first call.
   thread_local Polygon a, b;
   clip_into(poly, -1, 0, -x0, a);
   clip_into(a, 1, 0, x1, b);
@@ -85,6 +70,7 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
   if (!inside) return t;
   t.cell.resize(n);
   t.area.resize(n);
+  t.box.resize(n);
   // Neighbours within 5 r_max (two and a half centre spacings of the largest discs) through a
   // bucket grid of that size; the tiling check below catches a packing this misses.
   const double rmax = *std::max_element(p.r.begin(), p.r.end());
@@ -119,6 +105,14 @@ Tiles power_tiles(const Particles& p, const Geometry& body) {
         }
     t.area[k] = cell.size() < 3 ? 0.0 : polygon_area(cell);
     t.cell[k] = cell;  // a copy of its own size; `cell` keeps its capacity for the next one
+    std::array<double, 4> bb{INFINITY, -INFINITY, INFINITY, -INFINITY};
+    for (const auto& v : cell) {
+      bb[0] = std::min(bb[0], v[0]);
+      bb[1] = std::max(bb[1], v[0]);
+      bb[2] = std::min(bb[2], v[1]);
+      bb[3] = std::max(bb[3], v[1]);
+    }
+    t.box[k] = bb;
     total += t.area[k];
   }
   if (!(std::abs(total - W * H) <= 1e-9 * W * H)) {
@@ -236,19 +230,11 @@ std::vector<std::array<double, 3>> window_stress(const Model& m, const ParticleS
   auto bx = [&](double x) { return std::clamp(static_cast<int>(x / cell), 0, gx - 1); };
   auto by = [&](double y) { return std::clamp(static_cast<int>(y / cell), 0, gy - 1); };
   for (int k = 0; k < p.size(); ++k) bucket[by(p.y[k]) * gx + bx(p.x[k])].push_back(k);
-  // Each tile's bounding box, once: most candidates lie strictly outside a window (area 0) or
-  // strictly inside it (its own area), as area_in_box would find with the same bits.
-  std::vector<std::array<double, 4>> box(p.size());
-  for (int k = 0; k < p.size(); ++k) {
-    std::array<double, 4> bb{INFINITY, -INFINITY, INFINITY, -INFINITY};
-    for (const auto& v : m.tiles.cell[k]) {
-      bb[0] = std::min(bb[0], v[0]);
-      bb[1] = std::max(bb[1], v[0]);
-      bb[2] = std::min(bb[2], v[1]);
-      bb[3] = std::max(bb[3], v[1]);
-    }
-    box[k] = bb;
-  }
+  // Most candidates lie strictly outside a window or strictly inside it: then the four clips of
+  // area_in_box would drop every vertex or copy the tile unchanged, so the area is 0 or the
+  // tile's own, with the same bits, and the tiles' boxes tell which without clipping (at 10^6
+  // particles the clips took a third of a run).
+  const std::vector<std::array<double, 4>>& box = m.tiles.box;
   for (size_t q = 0; q < w.size(); ++q) {
     const Window& win = w[q];
     const double cx = 0.5 * (win.x0 + win.x1), cy = 0.5 * (win.y0 + win.y1);

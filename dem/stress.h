@@ -40,6 +40,9 @@ using Polygon = std::vector<std::array<double, 2>>;  // counter-clockwise vertic
 struct Tiles {
   std::vector<Polygon> cell;  // per particle: its power cell clipped to the body
   std::vector<double> area;   // |T_p| [m^2]
+  // Per particle: the cell's bounding box {x_min, x_max, y_min, y_max} (window_stress's quick
+  // inside / outside test); empty cells have an empty box (+inf, -inf, +inf, -inf).
+  std::vector<std::array<double, 4>> box;
 };
 
 // Power cells of the particles (weights r^2) clipped to [0, W] x [0, H]; none (empty Tiles)
