@@ -6,6 +6,7 @@
 
 #include "dem/beam.h"
 #include "dem/model.h"
+#include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::dem;
@@ -67,33 +68,7 @@ TEST(Beam, PrintedEq6GivesMomentsForRigidRotation) {
   EXPECT_LT((beam_stiffness_local(E, A, I, l) * v).cwiseAbs().maxCoeff(), 1e-9);
 }
 
-namespace {
-
-// A straight chain of n bonds along direction phi, clamped at particle 0, as a DEM model.
-Model chain(int n, double phi, double spacing, double lambda, Vec2 tip_force) {
-  Scene s;
-  s.file = "chain";
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.geometry.thickness = 0.8;
-  Particles p;
-  for (int k = 0; k <= n; ++k)
-    p.add(k * spacing * std::cos(phi), k * spacing * std::sin(phi), 0.5 * spacing);
-  BondList bl;
-  for (int k = 0; k < n; ++k) {
-    bl.i.push_back(k);
-    bl.j.push_back(k + 1);
-  }
-  // Supports and loads by hand (a chain is no rectangle): clamp particle 0, load the tip.
-  p.edge[static_cast<int>(Edge::left)] = {0};
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  Model m = build_model(std::move(p), bl, s, lambda);
-  m.f_ext[3 * n] = tip_force.x;
-  m.f_ext[3 * n + 1] = tip_force.y;
-  return m;
-}
-
-}  // namespace
+using test::chain;  // tests/test_util.h
 
 // Cantilever of n bonds, tip force P across it: Euler-Bernoulli is exact for cubic Hermite
 // elements under end loads, so tip deflection P L^3 / (3 E I) and rotation P L^2 / (2 E I)

@@ -137,24 +137,6 @@ void check_worst_cases(const Model& m, const char* what) {
          [&](const ForceBars& f) { return section_bars(m, f, x0, yc).M; });
 }
 
-// One bond at an angle, clamped at particle 0 (test_beam.cc's chain, n = 1).
-Model one_bond(double phi) {
-  Scene s;
-  s.file = "chain";
-  s.material.young = 30e9;
-  s.material.poisson = 0.25;
-  s.geometry.thickness = 0.8;
-  Particles p;
-  p.add(0.0, 0.0, 0.05);
-  p.add(0.1 * std::cos(phi), 0.1 * std::sin(phi), 0.05);
-  BondList bl;
-  bl.i.push_back(0);
-  bl.j.push_back(1);
-  p.edge[static_cast<int>(Edge::left)] = {0};
-  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
-  return build_model(std::move(p), bl, s, 0.7);
-}
-
 }  // namespace
 
 // Where the bars are exact: one bond clamped at one end, so K is that end's block k_jj and the
@@ -162,7 +144,7 @@ Model one_bond(double phi) {
 // and the eq. (10) stress of the free particle (its bond's force times the contact's arm) reach
 // their bars to round-off: a coefficient too large fails here as one too small fails below.
 TEST(ForceBounds, BarsAreAttainedOnASingleBond) {
-  const Model m = one_bond(0.6);
+  const Model m = test::chain(1, 0.6, 0.1, 0.7);  // one bond at an angle, clamped at particle 0
   const Result zero = post_process(m, Eigen::VectorXd::Zero(m.dofs()));
   const std::vector<int> free{3, 4, 5};
   const std::pair<Functional, std::function<double(const ForceBars&)>> cases[] = {

@@ -1,6 +1,7 @@
 // Helpers shared by the tests and benchmarks: scenes built in code, fresh folders.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -8,8 +9,34 @@
 #include <unistd.h>
 
 #include "cases/scene.h"
+#include "dem/model.h"
 
 namespace bbm::test {
+
+// A straight chain of n bonds along direction phi, clamped at particle 0, as a DEM model (discs
+// of radius spacing / 2, E = 30 GPa, nu = 0.25, b = 0.8 m), the tip loaded by tip_force.
+inline dem::Model chain(int n, double phi, double spacing, double lambda, Vec2 tip_force = {}) {
+  Scene s;
+  s.file = "chain";
+  s.material.young = 30e9;
+  s.material.poisson = 0.25;
+  s.geometry.thickness = 0.8;
+  dem::Particles p;
+  for (int k = 0; k <= n; ++k)
+    p.add(k * spacing * std::cos(phi), k * spacing * std::sin(phi), 0.5 * spacing);
+  dem::BondList bl;
+  for (int k = 0; k < n; ++k) {
+    bl.i.push_back(k);
+    bl.j.push_back(k + 1);
+  }
+  // Supports and loads by hand (a chain is no rectangle): clamp particle 0, load the tip.
+  p.edge[static_cast<int>(Edge::left)] = {0};
+  s.supports[static_cast<int>(Edge::left)] = SupportKind::fixed;
+  dem::Model m = dem::build_model(std::move(p), bl, s, lambda);
+  m.f_ext[3 * n] = tip_force.x;
+  m.f_ext[3 * n + 1] = tip_force.y;
+  return m;
+}
 
 // The paper's fixed beam (section 4) without a file: 6 m x 1 m x 1 m, clamped ends, 250 kN/m.
 inline Scene fixed_beam_scene(double spacing = 0.1) {
