@@ -1,8 +1,8 @@
 // Allocator tuning for programs that solve many models in one process (the CLI, benchmarks).
 //
 // Why: on the virtual machines this suite runs on, the first touch of a fresh 4 KiB page costs
-// about 10 us (measured: 64 MiB touched in ~155 ms). glibc returns large blocks (> 128 KiB) to
-// the kernel on free, so every solve pays those faults again. Keeping freed memory in the
+// about 10 us (measured: 64 MiB touched in ~155 ms). glibc returns large blocks (> 128 KiB by
+// default) to the kernel on free, so every solve pays those faults again. Keeping freed memory in the
 // process makes repeated solves touch warm pages. Programs call this once at start; the library
 // itself never changes process-wide settings.
 //
@@ -25,10 +25,19 @@
 
 namespace bbm {
 
+// Every block below 2 GiB comes from the heap, and the heap is never trimmed. The limits were
+// 256 MiB and a 1 GiB trim threshold until the static solve at 1M particles was profiled: its
+// matrix values (about 500 MB), Epetra's and ML's arrays exceed 256 MiB, so each solve got
+// them fresh from the kernel again and cleared their pages (`perf`: clear_page 20 % of the
+// process), and the freed heap above 1 GiB was given back. That made a large solve dearer per
+// particle than a small one in the same process, which is not the algorithm's cost (README,
+// "Performance", 2026-12-15 third session: the AMG's system time 32 s -> 8 s over the growth
+// benchmark). The price: the process keeps its high-water heap until it exits (a CLI's life),
+// and a hole too small for a later block can raise the peak (the 1M benchmark: +5 %).
 inline void tune_allocator_for_repeated_solves() {
-  mallopt(M_MMAP_THRESHOLD, 256 << 20);  // serve blocks up to 256 MiB from the heap
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);    // and do not give freed heap back to the kernel
-  mallopt(M_TOP_PAD, 16 << 20);          // grow the heap in 16 MiB steps
+  mallopt(M_MMAP_THRESHOLD, 2147483647);  // the largest value mallopt takes (an int)
+  mallopt(M_TRIM_THRESHOLD, -1);          // read as SIZE_MAX: never give the heap back
+  mallopt(M_TOP_PAD, 16 << 20);           // grow the heap in 16 MiB steps
 }
 
 // GLIBC_TUNABLES with glibc.malloc.hugetlb=1 added to what the user set (their other tunables

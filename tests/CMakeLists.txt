@@ -32,10 +32,16 @@ bbm_add_test(test_slow slow test_mpi.cc test_explicit_slow.cc test_failure_slow.
 bbm_add_test(test_honesty slow test_honesty.cc)
 
 # Benchmarks (Google Benchmark; run with `make bench`, Release build).
-add_executable(bench_dem bench_dem.cc bench_main.cc)
+add_executable(bench_dem bench_dem.cc bench_growth.cc bench_main.cc)
 target_link_libraries(bench_dem PRIVATE bbm_dem benchmark::benchmark)
 add_executable(bench_fem bench_fem.cc bench_main.cc)
 target_link_libraries(bench_fem PRIVATE bbm_fem benchmark::benchmark)
+
+# The allocator tuning of bbm and the benchmarks (dem/alloc_tuning.h), in a process without MPI.
+add_executable(alloc_probe alloc_probe.cc)
+target_include_directories(alloc_probe PRIVATE ${CMAKE_SOURCE_DIR})
+add_test(NAME allocator_keeps_large_blocks COMMAND alloc_probe)
+set_tests_properties(allocator_keeps_large_blocks PROPERTIES LABELS unit SKIP_RETURN_CODE 77)
 
 # The gated cases: `bbm verify` over cases/ (exit code 1 if a gate or a Table 1 tolerance fails).
 add_test(NAME verify_gates
