@@ -106,6 +106,16 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
               {"displacement_verdict", verdict_json(run.displacement)},
               {"force_verdict", verdict_json(run.force)}};
   if (run.failed()) j["dem"]["failure"] = run.failure;
+  // The force verdict's error_estimate is one number for all force and stress metrics, and
+  // what it measures depends on the solve: say which, so nobody reads J^1/2 as a fraction.
+  // Each metric's own bar, in its own unit, is with the metric.
+  if (run.force.gateable()) {
+    const bool energy = std::isfinite(run.energy_error);
+    j["dem"]["force_verdict"]["error_estimate_is"] =
+        energy ? "energy-norm error ||u - u*||_K in J^1/2, from which each metric's bar is derived"
+               : "relative to each force and stress value";
+    if (energy) j["dem"]["energy_norm_error_J05"] = run.energy_error;
+  }
   if (s.dem.solver == DemSolver::static_solve) {
     // The solve that ran ("auto" resolves by size, dem/static_amg.h) and, for "auto", the ask.
     j["dem"]["static_solver"] = dem_static_solver_name(run.model.static_solver);

@@ -9,6 +9,7 @@
 #include "cases/scene.h"
 #include "compare/bars.h"
 #include "compare/compare.h"
+#include "compare/report.h"
 #include "dem/model.h"
 #include "dem/run.h"
 #include "dem/static_amg.h"
@@ -214,6 +215,28 @@ TEST(StaticAmg, CompareGivesEveryForceMetricItsBar) {
       EXPECT_TRUE(v.gateable()) << k << ": " << v.reason;
       EXPECT_GE(v.error_estimate, d.comparison_verdicts.at(k).error_estimate) << k;
     }
+}
+
+// results.json says what the force verdict's one number is: for the iterative solve the
+// energy-norm error in J^1/2 (the number every metric's bar is derived from, also given as
+// energy_norm_error_J05), for the direct solve a fraction of each value. A reader must not take
+// J^1/2 for a fraction.
+TEST(StaticAmg, ResultsJsonNamesWhatTheForceBarIs) {
+  Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
+  s.dem.static_solver = DemStaticSolver::amg;
+  const dem::DemRun a = dem::run_dem(s, 0.715);
+  const nlohmann::json ja = compare::dem_result_json(s, 0.715, a)["dem"];
+  ASSERT_TRUE(ja.contains("energy_norm_error_J05")) << ja.dump();
+  EXPECT_GT(ja["energy_norm_error_J05"].get<double>(), 0.0);
+  EXPECT_EQ(ja["force_verdict"]["error_estimate"].get<double>(),
+            ja["energy_norm_error_J05"].get<double>());
+  EXPECT_NE(ja["force_verdict"]["error_estimate_is"].get<std::string>().find("J^1/2"),
+            std::string::npos);
+  s.dem.static_solver = DemStaticSolver::direct;
+  const nlohmann::json jd = compare::dem_result_json(s, 0.715, dem::run_dem(s, 0.715))["dem"];
+  EXPECT_FALSE(jd.contains("energy_norm_error_J05"));
+  EXPECT_NE(jd["force_verdict"]["error_estimate_is"].get<std::string>().find("relative"),
+            std::string::npos);
 }
 
 // The key: default direct, "amg" taken, anything else refused naming file and key (tied DOFs,
