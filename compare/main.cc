@@ -15,7 +15,7 @@
 
 int main(int argc, char** argv) {
   using namespace bbm;
-  tune_allocator_for_repeated_solves();
+  tune_allocator_for_the_cli();
   // Loads nothing: the FEM stack (and MPI, under mpirun) comes with the first FEM solve.
   fem::stack::Session fem_stack(argc, argv);
   CLI::App app{"bbm: DEM-BBM vs FEM verification suite (Varga & Cermak 2023)"};

@@ -25,15 +25,26 @@
 
 namespace bbm {
 
-// Every block below 2 GiB comes from the heap, and the heap is never trimmed. The limits were
-// 256 MiB and a 1 GiB trim threshold until the static solve at 1M particles was profiled: its
-// matrix values (about 500 MB), Epetra's and ML's arrays exceed 256 MiB, so each solve got
-// them fresh from the kernel again and cleared their pages (`perf`: clear_page 20 % of the
-// process), and the freed heap above 1 GiB was given back. That made a large solve dearer per
-// particle than a small one in the same process, which is not the algorithm's cost (README,
-// "Performance", 2026-12-15 third session: the AMG's system time 32 s -> 8 s over the growth
-// benchmark). The price: the process keeps its high-water heap until it exits (a CLI's life),
-// and a hole too small for a later block can raise the peak (the 1M benchmark: +5 %).
+// bbm: blocks up to 256 MiB from the heap, and freed heap kept up to 1 GiB, so that the many
+// small and middle-sized solves of verify, study and the FEM's levels reuse warm pages, while a
+// single large solve's biggest arrays are mapped on their own and given back when freed. The
+// repeated-solve setting below was tried for bbm too: a whole `bbm run` of 1M particles (one
+// solve) took 1.13x as long (0.94-1.22, 3 pairs) with 5 % more peak memory (README,
+// "Performance", 2026-12-15 third session), so bbm keeps this one.
+inline void tune_allocator_for_the_cli() {
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);  // serve blocks up to 256 MiB from the heap
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);    // and keep up to 1 GiB of freed heap
+  mallopt(M_TOP_PAD, 16 << 20);          // grow the heap in 16 MiB steps
+}
+
+// The benchmarks, which time the same solve again and again: every block below 2 GiB from the
+// heap, and the heap never trimmed, so every size's repetitions touch warm pages. Under the
+// CLI's limits the 1M-particle solve's matrix values (about 500 MB) and Epetra's and ML's
+// arrays exceed 256 MiB: each repetition got them fresh from the kernel and cleared their pages
+// (`perf`: clear_page 20 % of the process) while the smaller sizes reused theirs, which put
+// first-touch cost into the measured growth with size (the AMG growth benchmark's system time:
+// 28 s under the CLI's limits, 6 s under these). The price: the process keeps its high-water
+// heap until it exits, and a hole too small for a later block can raise the peak (+5 % at 1M).
 inline void tune_allocator_for_repeated_solves() {
   mallopt(M_MMAP_THRESHOLD, 2147483647);  // the largest value mallopt takes (an int)
   mallopt(M_TRIM_THRESHOLD, -1);          // read as SIZE_MAX: never give the heap back

@@ -11,7 +11,9 @@
 // sizes as the median of several solves over about a second (so one short hiccup does not
 // decide them). Each round gives a least-squares exponent over the four sizes and one from the
 // two ends; the counters are their median, minimum and maximum over the rounds: a paired
-// measurement, as an A/B is.
+// measurement, as an A/B is. The benchmarks' allocator keeps freed memory (tests/bench_main.cc),
+// so the rounds run on warm pages at every size; the first solve of each size (first*_s,
+// first_exp_fit) is the rough cold figure.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -69,8 +71,16 @@ void BM_StaticGrowthInterleaved(benchmark::State& st) {
   const int rounds = static_cast<int>(st.range(1));
   std::vector<std::vector<double>> times(models.size());
   std::vector<double> fits, ends;
+  std::vector<double> first(models.size());
   for (auto _ : st) {
-    for (const Model& m : models) seconds_of_solve(m);  // the library loaded, the heap grown
+    // First solves, smallest first, after a tiny one has loaded the AMG's library and started
+    // MPI: each size needs more memory than all freed before it, so these touch mostly fresh
+    // pages, as a single run does (one sample each: a rough figure, the rounds below are the
+    // measurement).
+    Model tiny = build_model(test::fixed_beam_scene(1.0 / 4), 0.715);
+    tiny.static_solver = models.back().static_solver;
+    seconds_of_solve(tiny);
+    for (size_t s = 0; s < models.size(); ++s) first[s] = seconds_of_solve(models[s]);
     for (int r = 0; r < rounds; ++r) {
       std::vector<double> t(models.size());
       for (size_t k = 0; k < models.size(); ++k) {
@@ -89,6 +99,9 @@ void BM_StaticGrowthInterleaved(benchmark::State& st) {
     st.counters["N" + std::to_string(s)] = sizes[s];
     st.counters["t" + std::to_string(s) + "_s"] = median(times[s]);
   }
+  st.counters["first_exp_fit"] = fitted_exponent(sizes, first);
+  for (size_t s = 0; s < models.size(); ++s)
+    st.counters["first" + std::to_string(s) + "_s"] = first[s];
   st.counters["exp_fit_median"] = median(fits);
   st.counters["exp_fit_min"] = *std::min_element(fits.begin(), fits.end());
   st.counters["exp_fit_max"] = *std::max_element(fits.begin(), fits.end());

@@ -1,6 +1,7 @@
-// Shared main of the benchmarks: the allocator keeps freed memory and asks for huge pages as bbm
-// does (dem/alloc_tuning.h), so the figures are those of repeated solves in bbm's process, not
-// of first-touch page faults.
+// Shared main of the benchmarks: huge pages as bbm asks for them, and an allocator that keeps
+// every freed block (dem/alloc_tuning.h, tune_allocator_for_repeated_solves: bbm keeps only
+// blocks up to 256 MiB), so the figures are those of repeated solves on warm pages at every
+// size, not of first-touch page faults. A single cold run's cost is measured whole-process.
 #include <benchmark/benchmark.h>
 
 #include "dem/alloc_tuning.h"
