@@ -2,8 +2,8 @@
 //
 // Why: on the virtual machines this suite runs on, the first touch of a fresh 4 KiB page costs
 // about 10 us (measured: 64 MiB touched in ~155 ms). glibc returns large blocks (> 128 KiB by
-// default) to the kernel on free, so every solve pays those faults again. Keeping freed memory in the
-// process makes repeated solves touch warm pages. Programs call this once at start; the library
+// default) to the kernel on free, so every solve pays those faults again. Keeping freed memory
+// in the process makes repeated solves touch warm pages. Programs call this once at start; the library
 // itself never changes process-wide settings.
 //
 // A single large solve touches its memory once, and there the page size is what counts: a
