@@ -507,6 +507,10 @@ struct Solver::Impl {
     // outputs of two runs).
     DataOutBase::VtkFlags flags;
     flags.print_date_and_time = false;
+    // zlib's fastest level, not deal.II's default (its best compression): compressing the Q3
+    // fixed beam's final level took a third of the whole FEM run (`perf`: libz 35 %), for files
+    // that best compression makes only a little smaller (README, "Performance").
+    flags.compression_level = DataOutBase::VtkFlags::best_speed;
     out.set_flags(flags);
   }
 
