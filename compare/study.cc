@@ -14,6 +14,7 @@
 #include "compare/paths.h"
 #include "compare/commands.h"
 #include "compare/report.h"
+#include "compare/scaling.h"
 #include "dem/run.h"
 #include "fem_reference/stack.h"
 
@@ -49,12 +50,9 @@ Timing timing_of(std::vector<double> t) {
   out.repetitions = static_cast<int>(t.size());
   out.min = t.front();
   out.max = t.back();
-  const size_t n = t.size();
-  out.median = n % 2 ? t[n / 2] : 0.5 * (t[n / 2 - 1] + t[n / 2]);
+  out.median = median(std::move(t));
   return out;
 }
-
-double median_of(std::vector<double> t) { return timing_of(std::move(t)).median; }
 
 std::string num(double v) {
   std::ostringstream o;
@@ -273,8 +271,8 @@ std::vector<SceneStudy> run_study(const StudyOptions& o, std::ostream* progress)
           p.peak_rss_mib = peak_ok ? read_peak_mib() : NAN;
           p.wall = timing_of(t);
           if (!spec.empty()) {
-            p.spectrum_s = median_of(spec);
-            p.integration_s = median_of(integ);
+            p.spectrum_s = median(spec);
+            p.integration_s = median(integ);
           }
           for (const std::string& k : st.metrics)
             if (c.dem_metrics.count(k) && c.fem.metrics.count(k) && c.fem_verdicts.count(k))

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "compare/report.h"
+#include "compare/scaling.h"
 #include "compare/study.h"
 
 namespace bbm::compare {
@@ -146,22 +147,14 @@ void fit_scaling(SceneStudy& st) {
     }
   }
   for (const auto& [name, pts] : series) {
-    double sx = 0, sy = 0, sxx = 0, sxy = 0;
-    int n = 0;
+    std::vector<std::pair<double, double>> kept;
     for (const auto& [x, y] : pts) {
       if (!(y >= 1e-3) && name.find("per step") == std::string::npos) continue;
       if (!(x > 0) || !(y > 0)) continue;
-      const double lx = std::log(x), ly = std::log(y);
-      sx += lx;
-      sy += ly;
-      sxx += lx * lx;
-      sxy += lx * ly;
-      ++n;
+      kept.emplace_back(x, y);
     }
-    ScaleFit f{name, size_of[name], NAN, n};
-    const double den = n * sxx - sx * sx;
-    if (n >= 3 && den > 0) f.exponent = (n * sxy - sx * sy) / den;
-    st.fits.push_back(f);
+    const int n = static_cast<int>(kept.size());
+    st.fits.push_back({name, size_of[name], n >= 3 ? loglog_slope(kept) : NAN, n});
   }
 }
 

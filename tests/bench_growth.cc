@@ -21,11 +21,14 @@
 #include <cmath>
 #include <vector>
 
+#include "compare/scaling.h"
 #include "dem/model.h"
 #include "test_util.h"
 
 using namespace bbm;
 using namespace bbm::dem;
+using bbm::compare::loglog_slope;
+using bbm::compare::median;
 
 namespace {
 
@@ -33,26 +36,6 @@ double seconds_of_solve(const Model& m) {
   const auto t0 = std::chrono::steady_clock::now();
   benchmark::DoNotOptimize(solve_static(m).data());
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-// Least-squares slope of log t against log N.
-double fitted_exponent(const std::vector<double>& n, const std::vector<double>& t) {
-  double sx = 0, sy = 0, sxx = 0, sxy = 0;
-  const double k = static_cast<double>(n.size());
-  for (size_t i = 0; i < n.size(); ++i) {
-    const double x = std::log(n[i]), y = std::log(t[i]);
-    sx += x;
-    sy += y;
-    sxx += x * x;
-    sxy += x * y;
-  }
-  return (k * sxy - sx * sy) / (k * sxx - sx * sx);
 }
 
 // Arg 0: the static solver (0 direct, 1 amg, 2 auto, the default); arg 1: rounds.
@@ -91,7 +74,9 @@ void BM_StaticGrowthInterleaved(benchmark::State& st) {
         t[s] = median(one);
         times[s].push_back(t[s]);
       }
-      fits.push_back(fitted_exponent(sizes, t));
+      std::vector<std::pair<double, double>> pts;
+      for (size_t s = 0; s < sizes.size(); ++s) pts.emplace_back(sizes[s], t[s]);
+      fits.push_back(loglog_slope(pts));
       ends.push_back(std::log(t.back() / t.front()) / std::log(sizes.back() / sizes.front()));
     }
   }
@@ -99,7 +84,9 @@ void BM_StaticGrowthInterleaved(benchmark::State& st) {
     st.counters["N" + std::to_string(s)] = sizes[s];
     st.counters["t" + std::to_string(s) + "_s"] = median(times[s]);
   }
-  st.counters["first_exp_fit"] = fitted_exponent(sizes, first);
+  std::vector<std::pair<double, double>> cold;
+  for (size_t s = 0; s < sizes.size(); ++s) cold.emplace_back(sizes[s], first[s]);
+  st.counters["first_exp_fit"] = loglog_slope(cold);
   for (size_t s = 0; s < models.size(); ++s)
     st.counters["first" + std::to_string(s) + "_s"] = first[s];
   st.counters["exp_fit_median"] = median(fits);

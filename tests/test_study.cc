@@ -13,6 +13,7 @@
 
 #include "compare/commands.h"
 #include "compare/compare.h"
+#include "compare/scaling.h"
 #include "compare/study.h"
 #include "fem_reference/fem.h"
 #include "test_util.h"
@@ -286,4 +287,19 @@ TEST(FemDegreeAuto, OnlyAutoIsAcceptedAsAString) {
     EXPECT_NE(std::string(e.what()).find("fem.degree"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("auto"), std::string::npos) << e.what();
   }
+}
+
+// The study's and the growth benchmark's statistics (compare/scaling.h): a power law's log-log
+// slope is its exponent, whatever its constant; equal sizes or a single point give no slope;
+// the median of an even count is the mean of the middle two.
+TEST(Scaling, SlopeOfAPowerLawIsItsExponentAndTheMedianIsTheMiddle) {
+  std::vector<std::pair<double, double>> p;
+  for (double n : {19481.0, 77361.0, 308321.0, 1004276.0})
+    p.emplace_back(n, 3e-6 * std::pow(n, 1.15));
+  EXPECT_NEAR(compare::loglog_slope(p), 1.15, 1e-12);
+  EXPECT_TRUE(std::isnan(compare::loglog_slope({{5.0, 1.0}, {5.0, 2.0}})));
+  EXPECT_TRUE(std::isnan(compare::loglog_slope({{5.0, 1.0}})));
+  EXPECT_EQ(compare::median({3.0, 1.0, 2.0}), 2.0);
+  EXPECT_EQ(compare::median({4.0, 1.0, 3.0, 2.0}), 2.5);
+  EXPECT_TRUE(std::isnan(compare::median({})));
 }
