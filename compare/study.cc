@@ -43,14 +43,14 @@ double read_peak_mib() {
   return NAN;
 }
 
-Timing timing_of(std::vector<double> t) {
+Timing timing_of(const std::vector<double>& t) {
   Timing out;
   if (t.empty()) return out;
-  std::sort(t.begin(), t.end());
   out.repetitions = static_cast<int>(t.size());
-  out.min = t.front();
-  out.max = t.back();
-  out.median = median(std::move(t));
+  const auto [lo, hi] = std::minmax_element(t.begin(), t.end());
+  out.min = *lo;
+  out.max = *hi;
+  out.median = median(t);
   return out;
 }
 
