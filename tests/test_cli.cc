@@ -15,7 +15,7 @@
 
 #include "dem/explicit.h"
 #include "dense_spectrum.h"
-#include "test_util.h"
+#include "cli_util.h"
 
 namespace fs = std::filesystem;
 
@@ -23,25 +23,8 @@ namespace {
 
 using bbm::test::fresh_dir;
 using bbm::test::slurp;
-
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
-
-// Run the bbm binary with arguments (a shell-quoted string), capturing stdout and stderr.
-Outcome cli(const std::string& args, const std::string& prefix = "") {
-  const fs::path dir = fs::temp_directory_path() / ("bbm_cli_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const std::string o = (dir / "out").string(), e = (dir / "err").string();
-  const std::string cmd = prefix + std::string(BBM_CLI) + " " + args + " >" + o + " 2>" + e;
-  const int status = std::system(cmd.c_str());
-  Outcome r;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.out = slurp(o);
-  r.err = slurp(e);
-  return r;
-}
+using bbm::test::cli;
+using bbm::test::Outcome;
 
 const std::string kCases = BBM_SOURCE_DIR "/cases";
 
@@ -475,7 +458,7 @@ TEST(Cli, VerifyFailsOnAnUnconvergedExplicitRun) {
   std::string text = slurp(kCases + "/cantilever.toml");
   const auto at = text.find("lambda = 0.715");
   ASSERT_NE(at, std::string::npos);
-  text.insert(at, "solver = \"explicit\"\nmax_steps = 50\n");
+  text.insert(at, "solver = \"explicit\"\nmax_steps = 2000\n");
   // The scene has a [compare] table already (TOML allows one): the key goes into it.
   const auto cmp = text.find("[compare]\n");
   ASSERT_NE(cmp, std::string::npos);

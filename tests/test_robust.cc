@@ -16,7 +16,7 @@
 
 #include "cases/scene.h"
 #include "dem/alloc_tuning.h"
-#include "test_util.h"
+#include "cli_util.h"
 
 namespace fs = std::filesystem;
 
@@ -24,25 +24,7 @@ namespace {
 
 using bbm::test::fresh_dir;
 using bbm::test::slurp;
-
-// Start the bbm binary with `args`; with `silent`, its stdout and stderr go to /dev/null.
-// Returns the pid, or -1.
-pid_t spawn_bbm(std::vector<std::string> args, bool silent) {
-  args.insert(args.begin(), BBM_CLI);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  if (silent) {
-    posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-    posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  }
-  pid_t pid = -1;
-  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), environ) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
-}
+using bbm::test::spawn_bbm;
 
 // results.json without what must differ between runs: wall times (every key ending in
 // "wall_s"), and the output folder in file paths.
@@ -284,20 +266,7 @@ namespace {
 
 // Start bbm with `args` and `env` (NAME=value entries), output to /dev/null. Returns the pid.
 pid_t spawn_bbm_env(std::vector<std::string> args, std::vector<std::string> env) {
-  args.insert(args.begin(), BBM_CLI);
-  std::vector<char*> argv, envp;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  for (auto& e : env) envp.push_back(e.data());
-  envp.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, "/dev/null", O_WRONLY, 0);
-  pid_t pid = -1;
-  if (posix_spawn(&pid, BBM_CLI, &fa, nullptr, argv.data(), envp.data()) != 0) pid = -1;
-  posix_spawn_file_actions_destroy(&fa);
-  return pid;
+  return spawn_bbm(std::move(args), true, &env);
 }
 
 // The GLIBC_TUNABLES value the running process `pid` was last exec()ed with, polled until it
@@ -310,9 +279,21 @@ Seen watch_tunables(pid_t pid, const std::string& wanted) {
   Seen s;
   for (;;) {
     std::ifstream in("/proc/" + std::to_string(pid) + "/environ", std::ios::binary);
+    // The dynamic loader of Debian's current glibc splits GLIBC_TUNABLES in place as it parses
+    // it (each ':' becomes a NUL), so /proc/PID/environ shows "GLIBC_TUNABLES=a=1", "b=2" as
+    // two entries: the ones after it that name a tunable ("glibc.") are rejoined.
     std::string entry;
-    while (std::getline(in, entry, '\0'))
-      if (entry.rfind("GLIBC_TUNABLES=", 0) == 0) s.tunables = entry.substr(15);
+    bool in_tunables = false;
+    while (std::getline(in, entry, '\0')) {
+      if (entry.rfind("GLIBC_TUNABLES=", 0) == 0) {
+        s.tunables = entry.substr(15);
+        in_tunables = true;
+      } else if (in_tunables && entry.rfind("glibc.", 0) == 0) {
+        s.tunables += ":" + entry;
+      } else {
+        in_tunables = false;
+      }
+    }
     int status = 0;
     if (!wanted.empty() && s.tunables.find(wanted) != std::string::npos) {
       ::waitpid(pid, &status, 0);
