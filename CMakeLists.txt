@@ -14,7 +14,7 @@ option(BBM_FUZZ "Build only the libFuzzer target of scene parsing (needs clang)"
 if(BBM_FUZZ)
   find_package(tomlplusplus REQUIRED)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
-  add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc)
+  add_library(bbm_scene cases/scene.cc cases/scene_limits.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc)
   target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
   target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
   add_executable(fuzz_scene tests/fuzz/fuzz_scene.cc)
@@ -43,9 +43,14 @@ add_link_options(-Wl,--as-needed)
 add_compile_options(-Wall -Wextra)
 
 # cases: scene schema, loader, closed forms. The root of the dependency direction.
-add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc)
+# cases/files.cc: zlib's CRC-32 and the code version that every cache entry carries.
+find_package(ZLIB REQUIRED)
+add_library(bbm_scene cases/scene.cc cases/scene_limits.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc
+  cases/files.cc)
 target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
+target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus ZLIB::ZLIB)
+set_source_files_properties(cases/files.cc PROPERTIES
+  COMPILE_DEFINITIONS BBM_VERSION="${PROJECT_VERSION}")
 
 # dem: the DEM-BBM solver (Eigen only; its VTK files are written without the VTK library, so
 # the suite builds beside any ParaView: README, "ParaView").
@@ -99,14 +104,11 @@ add_library(bbm_fem_stack STATIC fem_reference/stack.cc)
 target_link_libraries(bbm_fem_stack PUBLIC bbm_fem_field PRIVATE ${CMAKE_DL_LIBS})
 target_compile_definitions(bbm_fem_stack PRIVATE BBM_FEM_LIBRARY="$<TARGET_FILE:bbm_fem>")
 add_dependencies(bbm_fem_stack bbm_fem)
-# The FEM cache's key names the code's version (fem_reference/cache.cc).
-set_source_files_properties(fem_reference/cache.cc PROPERTIES
-  COMPILE_DEFINITIONS BBM_VERSION="${PROJECT_VERSION}")
 
 # compare: what is asked of the solvers, reports; and the CLI (which reaches the FEM solver
 # only through bbm_fem_stack).
 add_library(bbm_compare compare/report.cc compare/compare.cc compare/bars.cc compare/tables.cc
-  compare/commands.cc compare/paths.cc compare/fields.cc compare/extremes.cc compare/family.cc
+  compare/commands.cc compare/paths.cc compare/output_folder.cc compare/fields.cc compare/extremes.cc compare/family.cc
   compare/study.cc compare/study_report.cc compare/transfer.cc
   compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc
   compare/failure_svg.cc compare/failure_warnings.cc compare/failure_resolution.cc

@@ -52,13 +52,16 @@ paraview:
 
 # libFuzzer on scene loading + validation + --set parsing (clang), seed corpus tests/fuzz/corpus.
 FUZZ_SECONDS ?= 60
+# Long inputs too (the default stops at 4 096 bytes, below the deep headers that once overflowed
+# the parser's stack): up to 128 KiB, above every size limit but the file's own (1 MiB).
+FUZZ_MAX_LEN ?= 131072
 fuzz: deps
 	@.ci/install-deps .ci/debian-packages-fuzz.txt
 	CC=clang CXX=clang++ cmake -S . -B $(BUILD)-fuzz -DBBM_FUZZ=ON -DCMAKE_BUILD_TYPE=RelWithDebInfo
 	cmake --build $(BUILD)-fuzz -j $(JOBS)
 	mkdir -p $(BUILD)-fuzz/corpus && cp tests/fuzz/corpus/* $(BUILD)-fuzz/corpus/
 	$(BUILD)-fuzz/bin/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
-	  $(BUILD)-fuzz/corpus
+	  -max_len=$(FUZZ_MAX_LEN) -timeout=20 -rss_limit_mb=4096 $(BUILD)-fuzz/corpus
 
 # The whole suite under ASan + UBSan. Leaks are checked everywhere but in the tests that start
 # MPI (test_slow: the FEM under mpirun, the AMG static solve; and the one CLI run of the AMG

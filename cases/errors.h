@@ -2,7 +2,8 @@
 //
 // Library code never prints and never exits: it throws one of these, carrying what went wrong,
 // where (file and key, or the solver) and why. Only the CLI turns them into one line and an
-// exit code (2 for bad input, 3 for a solver that failed).
+// exit code (2 for bad input, 3 for a solver that failed, 4 for an output that could not be
+// written).
 #pragma once
 
 #include <stdexcept>
@@ -52,6 +53,14 @@ class MechanismError : public Error {
 class SolverError : public Error {
  public:
   using Error::Error;
+};
+
+// An output that could not be written: the path and the operating system's reason (errno's
+// text: "No space left on device", "Permission denied"). Exit code 4, not 2: the input was fine.
+class OutputError : public Error {
+ public:
+  OutputError(const std::string& path, const std::string& what, const std::string& os_reason)
+      : Error(path + ": " + what + " (" + os_reason + ")") {}
 };
 
 }  // namespace bbm

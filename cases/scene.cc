@@ -14,6 +14,7 @@
 #include <unistd.h>
 
 #include "cases/beam_statics.h"
+#include "cases/scene_limits.h"
 #include "cases/scene_reader.h"
 #include "cases/supports.h"
 
@@ -120,6 +121,8 @@ Override parse_override(const std::string& assignment) {
 
 Scene parse_scene(const std::string& text, const std::string& file,
                   const std::vector<Override>& overrides) {
+  check_scene_text(text, file);  // before the parser recurses (cases/scene_limits.h)
+  for (const Override& o : overrides) check_override_key(o.key);
   toml::table doc;
   try {
     doc = toml::parse(text, file);
@@ -142,6 +145,12 @@ Scene parse_scene(const std::string& text, const std::string& file,
     if (auto p = stem.find_last_of('/'); p != std::string::npos) stem = stem.substr(p + 1);
     if (auto p = stem.rfind(".toml"); p != std::string::npos) stem = stem.substr(0, p);
     s.name = root.string("name", stem);
+    if (const std::string why = scene_name_problem(s.name); !why.empty())
+      root.fail("name", quoted(s.name.substr(0, 120)) +
+                            (root.has("name") ? "" : " (the file's name, as no name is given)") +
+                            " is not a scene name: it " + why +
+                            " (a name is letters, digits, '_', '-' and '.', not leading '.', at "
+                            "most 100 characters: it names the output folder and files)");
     s.description = root.string("description", std::string());
     s.family = root.string("family", std::string());
     s.max_memory_mib =
@@ -496,6 +505,7 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.fem.memory_max_dofs = static_cast<long>(std::clamp(fit, 1.0, 1e15));
   }
   root.finish();
+  check_magnitudes(s, [&](const std::string& key, const std::string& why) { ctx.fail(key, why); });
   return s;
 }
 
@@ -505,10 +515,12 @@ Scene load_scene(const std::string& path, const std::vector<Override>& overrides
     throw InputError(path, "", "is a directory, not a scene file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "", "cannot open the scene file");
-  std::ostringstream buf;
-  buf << in.rdbuf();
+  // Read at most one byte past the limit: /dev/zero or a 100 MB file is refused, not slurped.
+  std::string text(kMaxSceneBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw InputError(path, "", "cannot read the scene file (is it a directory?)");
-  return parse_scene(buf.str(), path, overrides);
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  return parse_scene(text, path, overrides);
 }
 
 }  // namespace bbm

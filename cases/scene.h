@@ -130,6 +130,7 @@ struct DemSettings {
   // than paper.
   bool wall_anchors = false;
   std::string calibration_note;      // what the policy chose and from what (reports)
+  std::string calibration_problem;   // a corrupt calibration cache entry met (re-calibrated)
   bool resolved = false;             // resolve_calibration has run
   double spacing = 0.0;  // centre distance of neighbouring equal discs (= 2 r) [m]
   std::vector<double> lambdas;  // bond height coefficient(s); lambdas[0] is "the" lambda

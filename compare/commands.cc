@@ -14,6 +14,7 @@
 #include "cases/analytic.h"
 #include "compare/compare.h"
 #include "compare/family.h"
+#include "compare/output_folder.h"
 #include "compare/paths.h"
 #include "compare/report.h"
 #include "fem_reference/stack.h"
@@ -55,6 +56,15 @@ std::string fem_cache_dir_of(bool on, const std::string& dir) {
 }
 
 namespace {
+
+// A case's JSON as it will read once its files are in place: paths into the staging folder
+// become paths into the output folder.
+nlohmann::json in_place(nlohmann::json j, const OutputFolder& folder) {
+  if (j.is_string()) return folder.final_paths(j.get<std::string>());
+  if (j.is_structured())
+    for (auto& v : j) v = in_place(v, folder);
+  return j;
+}
 
 void check_finite(const Scene& s, const std::map<std::string, double>& m) {
   for (const auto& [k, v] : m)
@@ -242,7 +252,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   scene_metrics(s);  // names in compare.metrics and compare.allow_unconverged, before any solve
   const bool root = fem::stack::rank() == 0;  // under mpirun only rank 0 talks and writes
   const bool quiet = o.quiet || !root;
-  const std::string dir = o.out_dir.empty() ? default_run_dir(s.name) : o.out_dir;
+  const std::string target = o.out_dir.empty() ? default_run_dir(s.name) : o.out_dir;
   if (o.frame_every > 0 && (!o.dem || s.dem.solver == DemSolver::static_solve) && root)
     std::cerr << "bbm: note: --frame-every is ignored: "
               << (o.dem ? "dem.solver = \"static\" has no time steps (frames need "
@@ -266,9 +276,12 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
                            "; the budget is " + std::to_string(o.max_frames) +
                            " frames (--max-frames) and 1 GiB: raise --frame-every");
   }
-  ensure_dir(dir);
   if (!o.json.empty() && root) ensure_writable_file("--json", o.json);
-  if (root) remove_previous_outputs(dir);  // the folder holds this run's files only
+  // Written whole into a staging folder, moved in at the end (compare/output_folder.h).
+  OutputFolder folder(target, "--out", root, [&](const std::string& m) {
+    if (!quiet) std::cerr << "bbm: note: " << m << "\n";
+  });
+  const std::string& dir = folder.dir();
   nlohmann::json all = nlohmann::json::array();
   std::string csv = csv_header();
   std::vector<std::string> failures, solver_failures;
@@ -291,7 +304,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
     CaseComparison c = compare_case(s, lam, co);
     check_finite(s, c.dem_metrics);
     if (root) warn(c);
-    all.push_back(case_json(c));
+    all.push_back(in_place(case_json(c), folder));
     csv += csv_rows(c);
     if (!quiet) print_case(c, out);
     for (const auto& g : c.gates)
@@ -306,10 +319,11 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
   }
   const std::string dump = all.dump(2) + "\n";
   write_file_atomic((fs::path(dir) / "results.csv").string(), csv);
-  write_file_atomic((fs::path(dir) / "report.md").string(), run_report(s, done));
-  write_file_atomic((fs::path(dir) / "results.json").string(), dump);  // last: the manifest
+  write_file_atomic((fs::path(dir) / "report.md").string(), folder.final_paths(run_report(s, done)));
+  write_file_atomic((fs::path(dir) / "results.json").string(), dump);  // the manifest
+  folder.commit();
   if (!o.json.empty()) write_file_atomic(o.json, dump);
-  if (!quiet) out << "bbm: report in " << (fs::path(dir) / "report.md").string() << "\n";
+  if (!quiet) out << "bbm: report in " << (fs::path(folder.target()) / "report.md").string() << "\n";
   for (const auto& f : failures) std::cerr << "bbm: FAIL " << f << "\n";
   throw_solver_failures(solver_failures);
   return failures.empty() ? 0 : 1;
@@ -524,16 +538,24 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
   std::sort(files.begin(), files.end());
   if (files.empty()) throw InputError("--cases", o.cases_dir, "holds no *.toml scene");
   const bool root = fem::stack::rank() == 0;
-  ensure_dir(o.out_dir);
 
   // Load everything first: a bad scene stops the run before any result is written.
   std::vector<Scene> scenes;
+  std::map<std::string, std::string> file_of_name;
   for (const auto& f : files) {
     scenes.push_back(load_scene(f));
     scene_metrics(scenes.back());  // compare.metrics and compare.allow_unconverged names
+    // A name is the stem of a case's files: a second case of that name would overwrite them.
+    const auto [it, fresh] = file_of_name.emplace(scenes.back().name, f);
+    if (!fresh)
+      throw InputError(f, "name", "\"" + scenes.back().name + "\" is also the name of " +
+                                      it->second + " (each case of a verify needs its own name)");
   }
   for (Scene& s : scenes) dem::resolve_calibration(s, calibration_cache_dir());
-  if (root) remove_previous_outputs(o.out_dir);  // the folder holds this run's files only
+  OutputFolder folder(o.out_dir, "--out", root, [&](const std::string& m) {
+    if (!o.quiet) std::cerr << "bbm: note: " << m << "\n";
+  });
+  o.out_dir = folder.dir();  // every file of this verify is staged there first
 
   nlohmann::json results = nlohmann::json::array(), calibrations = nlohmann::json::array();
   std::string csv = csv_header();
@@ -575,7 +597,7 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
   const std::vector<FamilyTrend> trends = particle_size_families(done);
   for (const CaseComparison& c : done) {
     const Scene& s = c.scene;
-    results.push_back(case_json(c));
+    results.push_back(in_place(case_json(c), folder));
     csv += csv_rows(c);
     if (!o.quiet) print_case(c, out);
     for (const auto& g : c.gates)
@@ -619,15 +641,16 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
     write_file_atomic((fs::path(o.out_dir) / "calibration.json").string(),
                       calibrations.dump(2) + "\n");
     write_file_atomic((fs::path(o.out_dir) / "results.csv").string(), csv);
-    write_file_atomic((fs::path(o.out_dir) / "report.md").string(), md.str());
+    write_file_atomic((fs::path(o.out_dir) / "report.md").string(), folder.final_paths(md.str()));
     write_file_atomic((fs::path(o.out_dir) / "results.json").string(), results.dump(2) + "\n");
+    folder.commit();
   }
   for (const auto& f : failures) out << "FAIL " << f << "\n";
   out << "verify: " << scenes.size() << " scene(s), "
       << (failures.empty() && solver_failures.empty()
               ? "all checks pass"
               : std::to_string(failures.size() + solver_failures.size()) + " FAILED")
-      << " in " << fixed(wall, 2) << " s; report in " << o.out_dir << "/report.md\n";
+      << " in " << fixed(wall, 2) << " s; report in " << folder.target() << "/report.md\n";
   throw_solver_failures(solver_failures);
   return failures.empty() ? 0 : 1;
 }

@@ -390,7 +390,9 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
         std::unique_ptr<fem::LevelCache> cache;
         if (!o.fem_cache_dir.empty() && fem::stack::size() == 1)
           cache = std::make_unique<fem::LevelCache>(o.fem_cache_dir, fem::continuum_key(s, so));
-        return fem::stack::converge(s, so, questions, stop, s.fem.first_level, cache.get());
+        fem::Study st = fem::stack::converge(s, so, questions, stop, s.fem.first_level, cache.get());
+        c.warnings.insert(c.warnings.end(), st.warnings.begin(), st.warnings.end());
+        return st;
       };
       if (s.fem.degree_auto) {
         fo.degree = choose_degree(s, fo, study, c.fem_degree_choice);

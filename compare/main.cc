@@ -1,7 +1,8 @@
 // bbm: the command-line front end of the DEM-BBM vs FEM verification suite.
 //
 // The only place that turns exceptions into messages and exit codes:
-//   0 success, 1 a gate or tolerance failed, 2 bad input, 3 a solver failed.
+//   0 success, 1 a gate or tolerance failed, 2 bad input, 3 a solver failed, 4 an output could
+//   not be written (a full disk, a folder made read-only during the run: the OS reason is named).
 #include <CLI/CLI.hpp>
 #include <iostream>
 
@@ -59,6 +60,8 @@ int main(int argc, char** argv) {
   run_cmd->add_flag("--no-fem-cache", no_cache,
                     "solve every FEM level (default: reuse the levels solved before for the same "
                     "continuum problem, from build/cache/fem)");
+  run_cmd->add_option("--fem-cache", run.fem_cache_dir,
+                      "the FEM level cache folder (default: build/cache/fem beside this bbm)");
   run_cmd->add_option("--max-frames", run.max_frames,
                       "refuse a --frame-every that would write more frames (or more than 1 GiB)")
       ->check(CLI::Range(1L, 100000000L))
@@ -87,6 +90,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
   ver_cmd->add_flag("--no-fem-cache", no_cache, "as for run");
+  ver_cmd->add_option("--fem-cache", ver.fem_cache_dir, "as for run");
 
   compare::StudyOptions study;
   bool study_no_cache = false;
@@ -207,6 +211,9 @@ int main(int argc, char** argv) {
   } catch (const MechanismError& e) {
     std::cerr << "bbm: error: " << e.what() << "\n";
     return 2;
+  } catch (const OutputError& e) {
+    std::cerr << "bbm: error: output: " << e.what() << "\n";
+    return 4;
   } catch (const SolverError& e) {
     std::cerr << "bbm: solver failed: " << e.what() << "\n";
     return 3;

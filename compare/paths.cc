@@ -87,15 +87,6 @@ std::vector<std::string> previous_outputs(const std::string& dir) {
   return out;
 }
 
-void remove_previous_outputs(const std::string& dir) {
-  for (const std::string& f : previous_outputs(dir)) {
-    std::error_code ec;
-    fs::remove(f, ec);
-    if (ec) throw InputError("--out", f, "cannot remove the previous run's file (" +
-                                             ec.message() + ")");
-  }
-}
-
 std::string relative_to(const std::string& path, const std::string& dir) {
   const fs::path p(path), d(dir);
   if (p.parent_path() == d || fs::weakly_canonical(p).parent_path() == fs::weakly_canonical(d))

@@ -6,8 +6,8 @@
 // <source> the source folder that CMakeCache.txt names; both found from the executable's own
 // location, so the defaults are the same from any working directory. A folder holds one run's
 // files: each case object of results.json lists its files (`files`, relative to the folder);
-// before a run writes into a folder, the files the previous run listed there are removed (and
-// nothing else: a user's own files are left alone).
+// a run replaces the files the previous run listed there, and nothing else: a user's own files
+// are left alone (compare/output_folder.h).
 #pragma once
 
 #include <string>
@@ -33,8 +33,6 @@ std::string calibration_cache_dir();
 // results.csv, report.md, calibration.json and accuracy_vs_cost.png included when present),
 // as paths inside `dir`. Empty when there is no readable results.json.
 std::vector<std::string> previous_outputs(const std::string& dir);
-// Remove them (missing ones are fine); a file that cannot be removed is an InputError naming it.
-void remove_previous_outputs(const std::string& dir);
 
 // `path` relative to `dir` when it lies inside it, else as given.
 std::string relative_to(const std::string& path, const std::string& dir);

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include "cases/analytic.h"
+#include "cases/files.h"
 #include "fem_reference/stack.h"
 #include "compare/compare.h"
 
@@ -54,23 +55,7 @@ void ensure_writable_file(const std::string& option, const std::string& path) {
 }
 
 void write_file_atomic(const std::string& path, const std::string& content) {
-  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path, "", "cannot write the output file");
-    out << content;
-    out.flush();
-    if (!out) {
-      std::remove(tmp.c_str());
-      throw InputError(path, "", "writing the output file failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "", "cannot move the output file into place (" + ec.message() + ")");
-  }
+  write_atomically(path, [&](std::ostream& o) { o << content; });
 }
 
 nlohmann::json finite_or_null(double v) {

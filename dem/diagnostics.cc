@@ -38,6 +38,7 @@ int rows_across_shorter_side(const Model& m) {
 
 std::vector<std::string> warnings(const Scene& s, const Model& m, double lambda) {
   std::vector<std::string> out;
+  if (!s.dem.calibration_problem.empty()) out.push_back(s.dem.calibration_problem);
   const Particles& p = m.particles;
   if (p.size() == 0) return out;
   const Geometry& g = s.geometry;

@@ -683,6 +683,28 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
   run.dt = o.dt;
   o.dt_over_crit = o.dt / run.dt_crit;
   run.predicted_radius = predicted_radius(scheme, o.damping, o.dt, sp.omega_min, sp.omega_max);
+  // The residual falls by about the spectral radius rho per step, so reaching the tolerance takes
+  // about ln(tol) / ln(rho) steps. The estimate rests on the spectrum's bounds, good to a few
+  // per cent; a run that would need a hundred times dem.max_steps cannot end converged, and is
+  // refused before it starts (a dem.dt of 1e-30 s once ran 117 s to say so).
+  // A radius of exactly 1 is a step so small that the damping's decay rounds away.
+  if (run.predicted_radius > 0 && run.predicted_radius <= 1) {
+    const double needed = run.predicted_radius < 1
+                              ? std::log(o.residual_tol) / std::log(run.predicted_radius)
+                              : INFINITY;
+    if (needed > 100.0 * static_cast<double>(o.max_steps)) {
+      std::ostringstream why;
+      why << "the explicit run would need ";
+      if (std::isfinite(needed))
+        why << "about " << std::setprecision(3) << needed << " steps";
+      else
+        why << "unboundedly many steps (its damping's decay per step rounds to nothing)";
+      why << " to settle to dem.residual_tol (dt = " << std::setprecision(3) << o.dt << " s = "
+          << o.dt / run.dt_crit << " dt_crit), more than a hundred times dem.max_steps = "
+          << o.max_steps << ": raise dem.dt (or leave it out for dem.dt_factor) or dem.max_steps";
+      throw InputError(scene.file, scene.dem.dt ? "dem.dt" : "dem.max_steps", why.str());
+    }
+  }
   Eigen::VectorXd u, v;
   run.stats = integrate(sys, o, u, v);
   run.velocity = v;

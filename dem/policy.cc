@@ -7,6 +7,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "cases/files.h"
 #include "dem/homogenise.h"
 #include "dem/packing.h"
 
@@ -63,15 +64,78 @@ Scene calibration_column(const Scene& s) {
   return c;
 }
 
+namespace {
+
+// Cache entry, format 03: "BBMCAL03 <CRC-32 of the rest>\n<key>\n<values>\n". The key is the
+// column's packing, spacing and bond rules and the code version (cases/files.h).
+constexpr char kCalMagic[] = "BBMCAL03";
+
+std::string entry_key(const Scene& s) { return cache_name(s) + ";" + code_version(); }
+
+std::string values_line(const ColumnCalibration& c) {
+  std::ostringstream v;
+  v.precision(17);
+  v << c.lambda_fit << " " << c.lambda_root << " " << c.a << " " << c.b << " " << c.r2 << " "
+    << c.particles;
+  return v.str();
+}
+
+// The entry's values, or the reason it is not one ("" with nothing: not this key's entry).
+std::string read_entry(const std::string& bytes, const std::string& key, ColumnCalibration& out,
+                       bool& ours) {
+  ours = false;
+  std::istringstream in(bytes);
+  std::string magic, k, values;
+  uint32_t crc = 0;
+  if (!(in >> magic >> crc) || magic != kCalMagic) return "not of format 03";
+  in.get();
+  const std::string rest = bytes.substr(static_cast<size_t>(in.tellg()));
+  if (crc32_of(rest) != crc) return "its CRC-32 does not match its bytes";
+  std::istringstream r(rest);
+  if (!std::getline(r, k) || !std::getline(r, values)) return "it is cut short";
+  if (k != key) return "";  // another column (a hash collision cannot happen: the name is the key)
+  ours = true;
+  std::istringstream v(values);
+  if (!(v >> out.lambda_fit >> out.lambda_root >> out.a >> out.b >> out.r2 >> out.particles))
+    return "its values do not parse";
+  // What a calibration produces: lambda* in (0, 2], a fit whose lambda* is a^(-1/b) (eq. (12)
+  // solved for d/d_a = 1), r2 in [0, 1], particles > 0.
+  const double from_fit = std::pow(out.a, -1.0 / out.b);
+  if (!(out.lambda_fit > 0 && out.lambda_fit <= 2 && out.lambda_root > 0 &&
+        out.lambda_root <= 2 && out.a > 0 && std::isfinite(out.b) && out.b != 0 &&
+        std::abs(from_fit - out.lambda_fit) <= 1e-9 * out.lambda_fit && out.r2 >= 0 &&
+        out.r2 <= 1 && out.particles > 0))
+    return "its values are not those of a calibration";
+  return "";
+}
+
+}  // namespace
+
 ColumnCalibration column_calibration(const Scene& s, const std::string& cache_dir) {
   ColumnCalibration out;
+  const std::string key = entry_key(s);
   if (!cache_dir.empty()) {
     out.cache_file = (fs::path(cache_dir) / cache_name(s)).string();
-    std::ifstream in(out.cache_file);
-    if (in >> out.lambda_fit >> out.lambda_root >> out.a >> out.b >> out.r2 >> out.particles &&
-        out.lambda_fit > 0) {
-      out.from_cache = true;
-      return out;
+    std::ifstream in(out.cache_file, std::ios::binary);
+    std::error_code ec;
+    const auto size = fs::file_size(out.cache_file, ec);
+    if (in && !ec) {
+      // An entry is about 200 bytes; a larger file is not one (and is not read into memory).
+      std::string bytes(std::min<std::uintmax_t>(size, 4096), '\0');
+      in.read(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      bool ours = false;
+      const std::string why = size > 4096 ? std::string("it is larger than an entry")
+                                          : read_entry(bytes, key, out, ours);
+      if (why.empty() && ours) {
+        out.from_cache = true;
+        return out;
+      }
+      if (!why.empty()) {
+        fs::remove(out.cache_file, ec);
+        out.problem = "calibration cache entry " + out.cache_file + " corrupt (" + why + "): " +
+                      (ec ? "it could not be deleted (" + ec.message() + "); " : "deleted; ") +
+                      "calibrated again";
+      }
     }
   }
   const Scene col = calibration_column(s);
@@ -85,15 +149,13 @@ ColumnCalibration column_calibration(const Scene& s, const std::string& cache_di
   if (!out.cache_file.empty()) {  // a cache that cannot be written is only a slower next run
     std::error_code ec;
     fs::create_directories(cache_dir, ec);
-    const std::string tmp = out.cache_file + ".tmp." + std::to_string(getpid());
-    {
-      std::ofstream f(tmp);
-      f.precision(17);
-      f << out.lambda_fit << " " << out.lambda_root << " " << out.a << " " << out.b << " "
-        << out.r2 << " " << out.particles << "\n";
+    remove_dead_temporaries(cache_dir);  // what a killed run left half written
+    const std::string rest = key + "\n" + values_line(out) + "\n";
+    try {
+      write_atomically(out.cache_file,
+                       [&](std::ostream& f) { f << kCalMagic << " " << crc32_of(rest) << "\n" << rest; });
+    } catch (const OutputError&) {
     }
-    fs::rename(tmp, out.cache_file, ec);
-    if (ec) fs::remove(tmp, ec);
   }
   return out;
 }
@@ -113,6 +175,7 @@ void resolve_calibration(Scene& s, const std::string& cache_dir) {
       break;
     case CalibrationPolicy::column: {
       const ColumnCalibration c = column_calibration(s, cache_dir);
+      d.calibration_problem = c.problem;
       d.lambdas = {c.lambda_fit};
       const Scene col = calibration_column(s);
       note << "lambda* = " << num(c.lambda_fit) << " from the " << num(col.geometry.width)

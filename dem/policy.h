@@ -28,6 +28,7 @@ struct ColumnCalibration {
   int particles = 0;
   bool from_cache = false;
   std::string cache_file;
+  std::string problem;  // a corrupt cache entry met, deleted and calibrated again
 };
 ColumnCalibration column_calibration(const Scene& s, const std::string& cache_dir);
 

@@ -3,6 +3,8 @@
 // library and builds beside any ParaView (see README, "ParaView").
 #include "dem/vtk_output.h"
 
+#include "cases/files.h"
+
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -19,20 +21,6 @@ void check_finite(const double* v, size_t n, const std::string& what, const std:
   for (size_t k = 0; k < n; ++k)
     if (!std::isfinite(v[k]))
       throw SolverError(path + ": refusing to write non-finite " + what + " values");
-}
-
-std::string temp_name(const std::string& path) {
-  // Keep the extension: a crash leaves an obvious .tmp file.
-  return path + ".tmp." + std::to_string(::getpid());
-}
-
-void commit(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "", "cannot move the output file into place (" + ec.message() + ")");
-  }
 }
 
 // The XML head (with each array's offset into the appended block) and the appended bytes.
@@ -161,29 +149,16 @@ void write_vtp(const std::string& path, const Model& m, const Result& r,
   a.array(x, "Int64", "offsets", 1, loff, in);
   x << "      </Lines>\n    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
 
-  const std::string tmp = temp_name(path);
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(path, "", "cannot write the VTK file");
+  write_atomically(path, [&](std::ostream& out) {
     out << x.str();
     out.write(a.data().data(), static_cast<std::streamsize>(a.data().size()));
     out << "\n  </AppendedData>\n</VTKFile>\n";
-    out.flush();
-    if (!out) {
-      out.close();
-      std::remove(tmp.c_str());
-      throw InputError(path, "", "writing the VTK file failed");
-    }
-  }
-  commit(tmp, path);
+  });
 }
 
 void write_pvd(const std::string& path,
                const std::vector<std::pair<double, std::string>>& frames) {
-  const std::string tmp = temp_name(path);
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError(path, "", "cannot write the collection file");
+  write_atomically(path, [&](std::ostream& out) {
     out << "<?xml version=\"1.0\"?>\n"
            "<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
            "  <Collection>\n";
@@ -192,9 +167,7 @@ void write_pvd(const std::string& path,
       out << "    <DataSet timestep=\"" << t << "\" group=\"\" part=\"0\" file=\"" << file
           << "\"/>\n";
     out << "  </Collection>\n</VTKFile>\n";
-    if (!out) throw InputError(path, "", "writing the collection file failed");
-  }
-  commit(tmp, path);
+  });
 }
 
 }  // namespace bbm::dem

@@ -8,6 +8,9 @@
 // asked again of the cached fields, on every level, and gets the study's verdict as if solved.
 // No deal.II here.
 #include <atomic>
+#include <cmath>
+#include <fcntl.h>
+#include <sys/file.h>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -18,11 +21,8 @@
 #include <unistd.h>
 
 #include "cases/errors.h"
+#include "cases/files.h"
 #include "fem_reference/fem.h"
-
-#ifndef BBM_VERSION
-#define BBM_VERSION "unknown"
-#endif
 
 namespace bbm::fem {
 
@@ -46,72 +46,109 @@ std::string fnv_hex(const std::string& s) {
   return buf;
 }
 
-// The code's version: the project version and the running executable's size and modification
-// time (any change to the code relinks it). Computed once.
-const std::string& code_stamp() {
-  static const std::string stamp = [] {
-    std::ostringstream o;
-    o << "version=" << BBM_VERSION << ';';
-    struct stat st {};
-    if (::stat("/proc/self/exe", &st) == 0)
-      o << "exe=" << st.st_size << ':' << st.st_mtim.tv_sec << '.' << st.st_mtim.tv_nsec << ';';
-    return o.str();
-  }();
-  return stamp;
-}
-
-constexpr char kMagic[8] = {'B', 'B', 'M', 'F', 'E', 'M', '0', '2'};
+// Format 03: magic (8 bytes) | payload length (uint64) | zlib CRC-32 of the payload (uint32) |
+// payload. The payload holds the key (which names the code version, cases/files.h) and the
+// level. A reader checks the file's size against the stated length, the checksum, and every
+// length inside the payload against the bytes left before it allocates anything.
+constexpr char kMagic[8] = {'B', 'B', 'M', 'F', 'E', 'M', '0', '3'};
+constexpr char kVtuMagic[] = "BBMVTU03";
+constexpr std::size_t kHeader = 8 + 8 + 4;
 
 template <class T>
 void wr(std::ostream& o, const T& v) {
   o.write(reinterpret_cast<const char*>(&v), sizeof v);
 }
-template <class T>
-bool rd(std::istream& i, T& v) {
-  return static_cast<bool>(i.read(reinterpret_cast<char*>(&v), sizeof v));
-}
 void wr_str(std::ostream& o, const std::string& s) {
   wr(o, static_cast<uint64_t>(s.size()));
   o.write(s.data(), static_cast<std::streamsize>(s.size()));
-}
-bool rd_str(std::istream& i, std::string& s) {
-  uint64_t n = 0;
-  if (!rd(i, n) || n > (1ull << 30)) return false;
-  s.resize(n);
-  return static_cast<bool>(i.read(s.data(), static_cast<std::streamsize>(n)));
 }
 template <class T>
 void wr_vec(std::ostream& o, const std::vector<T>& v) {
   wr(o, static_cast<uint64_t>(v.size()));
   o.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(v.size() * sizeof(T)));
 }
-template <class T>
-bool rd_vec(std::istream& i, std::vector<T>& v) {
-  uint64_t n = 0;
-  if (!rd(i, n) || n > (1ull << 32)) return false;
-  v.resize(n);
-  return static_cast<bool>(
-      i.read(reinterpret_cast<char*>(v.data()), static_cast<std::streamsize>(n * sizeof(T))));
+
+// Reads a payload already in memory; a length beyond the bytes left fails before any resize.
+class Cursor {
+ public:
+  explicit Cursor(const std::string& b) : b_(b) {}
+  template <class T>
+  bool rd(T& v) {
+    if (b_.size() - pos_ < sizeof v) return false;
+    std::memcpy(&v, b_.data() + pos_, sizeof v);
+    pos_ += sizeof v;
+    return true;
+  }
+  bool rd_str(std::string& s) {
+    uint64_t n = 0;
+    if (!rd(n) || n > b_.size() - pos_) return false;
+    s.assign(b_.data() + pos_, n);
+    pos_ += n;
+    return true;
+  }
+  template <class T>
+  bool rd_vec(std::vector<T>& v) {
+    uint64_t n = 0;
+    if (!rd(n) || n > (b_.size() - pos_) / sizeof(T)) return false;
+    v.resize(n);
+    std::memcpy(v.data(), b_.data() + pos_, n * sizeof(T));
+    pos_ += n * sizeof(T);
+    return true;
+  }
+  bool at_end() const { return pos_ == b_.size(); }
+
+ private:
+  const std::string& b_;
+  std::size_t pos_ = 0;
+};
+
+// The whole file, or nullopt when it does not exist or cannot be read.
+std::optional<std::string> slurp(const fs::path& p) {
+  std::error_code ec;
+  const auto size = fs::file_size(p, ec);
+  if (ec) return std::nullopt;
+  std::ifstream in(p, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::string bytes(size, '\0');
+  if (!in.read(bytes.data(), static_cast<std::streamsize>(size))) return std::nullopt;
+  return bytes;
 }
 
-// Write through a temporary file and a rename: a reader (another process sharing the cache)
-// sees a whole entry or none.
+// Write through a temporary file and a rename (cases/files.h): a reader (another process
+// sharing the cache) sees a whole entry or none. A cache that cannot be written is no cache,
+// never an error.
 void atomic_copy_or_write(const fs::path& to, const std::function<void(std::ostream&)>& body) {
-  const fs::path tmp = to.string() + ".tmp." + std::to_string(::getpid());
-  {
-    std::ofstream o(tmp, std::ios::binary | std::ios::trunc);
-    if (!o) return;  // a cache that cannot be written is no cache, never an error
-    body(o);
-    if (!o) {
-      std::error_code ec;
-      fs::remove(tmp, ec);
-      return;
-    }
+  try {
+    write_atomically(to.string(), body);
+  } catch (const OutputError&) {
   }
-  std::error_code ec;
-  fs::rename(tmp, to, ec);
-  if (ec) fs::remove(tmp, ec);
 }
+
+bool all_finite(const std::vector<double>& v) {
+  for (double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+// An advisory lock on the cache folder (flock on its .lock file): shared while an entry is
+// read, exclusive while one is written or a corrupt one deleted, so that a process never
+// deletes the good entry another has just written in place of a corrupt one.
+class FolderLock {
+ public:
+  FolderLock(const std::string& dir, bool exclusive) {
+    fd_ = ::open((fs::path(dir) / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd_ < 0) fd_ = ::open((fs::path(dir) / ".lock").c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd_ >= 0) ::flock(fd_, exclusive ? LOCK_EX : LOCK_SH);  // a read-only folder: no lock
+  }
+  ~FolderLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
 
 }  // namespace
 
@@ -147,35 +184,85 @@ std::string continuum_key(const Scene& s, const SolveOptions& o) {
     put(k, "qy", p.line_load.y);
   }
   k << "degree=" << o.degree << ";plane=" << (o.plane_strain ? "strain" : "stress")
-    << ";solver=" << o.direct_solver << ";adaptive=" << o.adaptive << ';' << code_stamp();
+    << ";solver=" << o.direct_solver << ";adaptive=" << o.adaptive << ';' << code_version();
   return k.str();
 }
 
 LevelCache::LevelCache(std::string dir, std::string key)
-    : dir_(std::move(dir)), key_(std::move(key)), stem_(fnv_hex(key_)) {}
+    : dir_(std::move(dir)), key_(std::move(key)), stem_(fnv_hex(key_)) {
+  remove_dead_temporaries(dir_);  // what a killed run left half written
+}
 
 std::string LevelCache::path(int level, const char* ext) const {
   return (fs::path(dir_) / (stem_ + "_L" + std::to_string(level) + ext)).string();
 }
 
+void LevelCache::corrupt(const std::string& file, const std::string& why) const {
+  std::error_code ec;
+  {
+    FolderLock lock(dir_, true);
+    fs::remove(file, ec);
+  }
+  problems_.push_back("FEM cache entry " + file + " corrupt (" + why + "): " +
+                      (ec ? "it could not be deleted (" + ec.message() + "); " : "deleted; ") +
+                      "the level is solved again");
+}
+
 std::optional<LevelSolution> LevelCache::load(int level, double thickness) const {
-  std::ifstream in(path(level, ".bin"), std::ios::binary);
-  if (!in) return std::nullopt;
-  char magic[8];
+  const std::string file = path(level, ".bin");
+  std::optional<std::string> bytes;
+  {
+    FolderLock lock(dir_, false);
+    bytes = slurp(file);
+  }
+  if (!bytes) return std::nullopt;  // not cached
+  const std::string& b = *bytes;
+  if (b.size() < kHeader || std::memcmp(b.data(), kMagic, 8) != 0) {
+    corrupt(file, b.size() < kHeader ? "shorter than its header" : "not of format 03");
+    return std::nullopt;
+  }
+  uint64_t length = 0;
+  uint32_t crc = 0;
+  std::memcpy(&length, b.data() + 8, 8);
+  std::memcpy(&crc, b.data() + 16, 4);
+  if (length != b.size() - kHeader) {
+    corrupt(file, "it states " + std::to_string(length) + " payload bytes and holds " +
+                      std::to_string(b.size() - kHeader));
+    return std::nullopt;
+  }
+  const std::string payload = b.substr(kHeader);
+  if (crc32_of(payload) != crc) {
+    corrupt(file, "its CRC-32 does not match its bytes");
+    return std::nullopt;
+  }
+  Cursor in(payload);
   std::string key;
-  if (!in.read(magic, 8) || std::memcmp(magic, kMagic, 8) != 0 || !rd_str(in, key) || key != key_)
-    return std::nullopt;  // another problem under the same hash, or another format: not ours
+  if (!in.rd_str(key)) {
+    corrupt(file, "no key");
+    return std::nullopt;
+  }
+  if (key != key_) return std::nullopt;  // another problem under the same hash: not ours
   LevelSolution ls;
   int32_t lv = 0, cells = 0, ranks = 0, iters = 0, degree = 0;
   int64_t dofs = 0;
   CellField f;
-  if (!rd(in, lv) || !rd(in, dofs) || !rd(in, cells) || !rd(in, ranks) || !rd(in, iters) ||
-      !rd(in, ls.wall_s) || !rd(in, ls.kelly_estimate) || !rd(in, ls.backward_error) ||
-      !rd(in, ls.refinement_change) || !rd(in, ls.condition_estimate) || !rd_str(in, ls.solver) ||
-      !rd(in, degree) || !rd_vec(in, f.nodes) || !rd_vec(in, f.box) || !rd_vec(in, f.values))
+  const bool read = in.rd(lv) && in.rd(dofs) && in.rd(cells) && in.rd(ranks) && in.rd(iters) &&
+                    in.rd(ls.wall_s) && in.rd(ls.kelly_estimate) && in.rd(ls.backward_error) &&
+                    in.rd(ls.refinement_change) && in.rd(ls.condition_estimate) &&
+                    in.rd_str(ls.solver) && in.rd(degree) && in.rd_vec(f.nodes) &&
+                    in.rd_vec(f.box) && in.rd_vec(f.values) && in.at_end();
+  // What a solve can produce (the checksum already matched: this catches a forged entry whose
+  // checksum was made to match, and an entry written by a broken build).
+  const bool sane = read && lv == level && dofs > 0 && cells > 0 && ranks >= 1 && degree >= 1 &&
+                    degree <= 8 && f.nodes.size() == static_cast<size_t>(degree) + 1 &&
+                    f.box.size() == static_cast<size_t>(cells) &&
+                    f.values.size() == f.box.size() * kComponents * f.nodes.size() * f.nodes.size() &&
+                    std::isfinite(ls.wall_s) && ls.wall_s >= 0 && all_finite(f.values) &&
+                    all_finite(f.nodes) && !(ls.condition_estimate < 1.0);
+  if (!sane) {
+    corrupt(file, read ? "its values are not those of a solved level" : "its payload is cut short");
     return std::nullopt;
-  if (lv != level || f.values.size() != f.box.size() * kComponents * f.nodes.size() * f.nodes.size())
-    return std::nullopt;
+  }
   ls.level = lv;
   ls.dofs = dofs;
   ls.cells = cells;
@@ -191,56 +278,92 @@ void LevelCache::save(const LevelSolution& ls) const {
   fs::create_directories(dir_, ec);
   if (ec) return;
   const CellField& f = ls.sampler.field();
-  atomic_copy_or_write(path(ls.level, ".bin"), [&](std::ostream& o) {
-    o.write(kMagic, 8);
-    wr_str(o, key_);
-    wr(o, static_cast<int32_t>(ls.level));
-    wr(o, static_cast<int64_t>(ls.dofs));
-    wr(o, static_cast<int32_t>(ls.cells));
-    wr(o, static_cast<int32_t>(ls.ranks));
-    wr(o, static_cast<int32_t>(ls.iterations));
-    wr(o, ls.wall_s);
-    wr(o, ls.kelly_estimate);
-    // The solve's own evidence (issue 10): the verdicts' round-off floor is cond(K) eps, so a
-    // cached level must judge exactly as the solve did.
-    wr(o, ls.backward_error);
-    wr(o, ls.refinement_change);
-    wr(o, ls.condition_estimate);
-    wr_str(o, ls.solver);
-    wr(o, static_cast<int32_t>(f.degree));
-    wr_vec(o, f.nodes);
-    wr_vec(o, f.box);
-    wr_vec(o, f.values);
+  std::ostringstream o(std::ios::binary);
+  wr_str(o, key_);
+  wr(o, static_cast<int32_t>(ls.level));
+  wr(o, static_cast<int64_t>(ls.dofs));
+  wr(o, static_cast<int32_t>(ls.cells));
+  wr(o, static_cast<int32_t>(ls.ranks));
+  wr(o, static_cast<int32_t>(ls.iterations));
+  wr(o, ls.wall_s);
+  wr(o, ls.kelly_estimate);
+  // The solve's own evidence (issue 10): the verdicts' round-off floor is cond(K) eps, so a
+  // cached level must judge exactly as the solve did.
+  wr(o, ls.backward_error);
+  wr(o, ls.refinement_change);
+  wr(o, ls.condition_estimate);
+  wr_str(o, ls.solver);
+  wr(o, static_cast<int32_t>(f.degree));
+  wr_vec(o, f.nodes);
+  wr_vec(o, f.box);
+  wr_vec(o, f.values);
+  const std::string payload = o.str();
+  FolderLock lock(dir_, true);
+  atomic_copy_or_write(path(ls.level, ".bin"), [&](std::ostream& out) {
+    out.write(kMagic, 8);
+    wr(out, static_cast<uint64_t>(payload.size()));
+    wr(out, crc32_of(payload));
+    out.write(payload.data(), static_cast<std::streamsize>(payload.size()));
   });
 }
 
+// The .vtu of a level is stored beside its fields, with a side file that holds the format, the
+// .vtu's size and CRC-32, and the key: a stale, truncated or foreign file is never delivered.
 bool LevelCache::copy_vtu(int level, const std::string& to) const {
-  // The .vtu of a level is stored beside its fields with the key in a side file, so a stale one
-  // under a colliding hash is never copied.
-  std::ifstream k(path(level, ".vtukey"), std::ios::binary);
-  std::string key((std::istreambuf_iterator<char>(k)), std::istreambuf_iterator<char>());
-  if (!k.good() && !k.eof()) return false;
-  if (key != key_) return false;
-  std::ifstream in(path(level, ".vtu"), std::ios::binary);
-  if (!in) return false;
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (bytes.empty()) return false;
+  const std::string keyfile = path(level, ".vtukey"), vtu = path(level, ".vtu");
+  std::optional<std::string> side, bytes;
+  {
+    FolderLock lock(dir_, false);
+    side = slurp(keyfile);
+    if (side) bytes = slurp(vtu);
+  }
+  if (!side) return false;  // not cached
+  std::istringstream in(*side);
+  std::string magic, key;
+  uint64_t size = 0;
+  uint32_t crc = 0;
+  in >> magic >> size >> crc;
+  in.get();  // the newline before the key
+  std::getline(in, key, '\0');
+  std::string why;
+  if (magic != kVtuMagic || !in.eof())
+    why = "its side file is not of format 03";
+  else if (key.empty())
+    why = "its side file holds no key";
+  else if (key != key_)
+    return false;  // another problem under the same hash
+  else if (!bytes)
+    why = "the .vtu is missing";
+  else if (bytes->size() != size)
+    why = "the .vtu has " + std::to_string(bytes->size()) + " bytes, its side file says " +
+          std::to_string(size);
+  else if (crc32_of(*bytes) != crc)
+    why = "the .vtu's CRC-32 does not match";
+  if (!why.empty()) {
+    corrupt(keyfile, why);
+    std::error_code ec;
+    FolderLock lock(dir_, true);
+    fs::remove(vtu, ec);
+    return false;
+  }
   bool ok = false;
   atomic_copy_or_write(to, [&](std::ostream& o) {
-    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    o.write(bytes->data(), static_cast<std::streamsize>(bytes->size()));
     ok = true;
   });
   return ok && fs::exists(to);
 }
 
 void LevelCache::save_vtu(int level, const std::string& from) const {
-  std::ifstream in(from, std::ios::binary);
-  if (!in) return;
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::optional<std::string> bytes = slurp(from);
+  if (!bytes) return;
+  FolderLock lock(dir_, true);
   atomic_copy_or_write(path(level, ".vtu"), [&](std::ostream& o) {
-    o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    o.write(bytes->data(), static_cast<std::streamsize>(bytes->size()));
   });
-  atomic_copy_or_write(path(level, ".vtukey"), [&](std::ostream& o) { o << key_; });
+  atomic_copy_or_write(path(level, ".vtukey"), [&](std::ostream& o) {
+    o << kVtuMagic << ' ' << bytes->size() << ' ' << crc32_of(*bytes) << '\n' << key_;
+  });
 }
 
 }  // namespace bbm::fem

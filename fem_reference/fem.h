@@ -269,7 +269,9 @@ struct LevelSummary {
 // holds each level's fields (the CellField, exact: questions asked of it give the same bits as
 // of the solve) and the finest level's .vtu, no answers: what is asked of a level depends on
 // the DEM (its particles, windows and values) and is asked again on every use. Entries are
-// written atomically; an unreadable or foreign entry is a miss; uniform refinement only.
+// written atomically with a format, the code version in the key and a CRC-32 (cases/integrity.h);
+// a missing or foreign entry is a miss, a corrupt one is reported, deleted and solved again;
+// uniform refinement only.
 std::string continuum_key(const Scene& s, const SolveOptions& o);
 class LevelCache {
  public:
@@ -279,10 +281,15 @@ class LevelCache {
   bool copy_vtu(int level, const std::string& to) const;  // false: not cached
   void save_vtu(int level, const std::string& from) const;
   const std::string& key() const { return key_; }
+  // One line per corrupt entry met (a wrong size, checksum, format or value): the entry was
+  // deleted and its level solved again, so the numbers are those of a solve.
+  const std::vector<std::string>& problems() const { return problems_; }
 
  private:
   std::string path(int level, const char* ext) const;
+  void corrupt(const std::string& file, const std::string& why) const;
   std::string dir_, key_, stem_;
+  mutable std::vector<std::string> problems_;
 };
 // Level solves performed by this process (Solver::solve calls): the cache's tests count them.
 long solves_performed();
@@ -303,6 +310,7 @@ struct Study {
   std::set<std::string> gated;  // metrics whose error decided the stop
   std::vector<Corner> corners;  // the scene's singular corners (Williams exponents)
   std::vector<std::string> files;  // VTK files written
+  std::vector<std::string> warnings;  // corrupt cache entries met (solved again)
 };
 // Solve level after level (from `first_level`, at most scene.fem.refinements) until every
 // metric named in `stop_on` is exact, converged within tol (convergence.cc) or singular; the

@@ -53,6 +53,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cases/files.h"
 #include "cases/supports.h"
 #include "fem_reference/bearings.h"
 #include "fem_reference/fem.h"
@@ -274,7 +275,8 @@ void check_field(const CellField& f) {
 // memory is expensive). The factor is kept for the refinement step.
 class CholmodFactor {
  public:
-  explicit CholmodFactor(const SparseMatrix<double>& K) {
+  // `hint` says what a failure most likely is (the caller knows the body).
+  CholmodFactor(const SparseMatrix<double>& K, const std::string& hint) {
     const SparsityPattern& sp = K.get_sparsity_pattern();
     const int n = static_cast<int>(K.m());
     Eigen::SparseMatrix<double> L(n, n);
@@ -307,8 +309,9 @@ class CholmodFactor {
       chol_.compute(L);
     }
     if (chol_.info() != Eigen::Success)
-      throw SolverError("FEM: CHOLMOD Cholesky failed (the stiffness is not positive definite: "
-                        "a mechanism the support check did not catch)");
+      throw SolverError("FEM: CHOLMOD Cholesky failed: the stiffness is not positive definite in "
+                        "floating point. The supports hold every rigid-body mode (checked when "
+                        "the scene was read), so this is round-off, not a mechanism: " + hint);
   }
   void solve(const Vector<double>& b, Vector<double>& x) const {
     const int n = static_cast<int>(b.size());
@@ -379,19 +382,6 @@ void solve_and_refine(const SparseMatrix<double>& K, const Vector<double>& f, Ve
       << " after one refinement step (refused above " << kBackwardErrorLimit
       << ", a million round-offs)";
     throw SolverError(s.str());
-  }
-}
-
-std::string temp_name(const std::string& path) {
-  return path + ".tmp." + std::to_string(::getpid());
-}
-
-void commit(const std::string& tmp, const std::string& path) {
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path, "", "cannot move the output file into place (" + ec.message() + ")");
   }
 }
 
@@ -520,14 +510,7 @@ struct Solver::Impl {
     DataOut<dim> out;
     StressPostprocessor post(lame_c);  // must outlive build_patches
     fill_data_out(out, dh, u, post);
-    const std::string tmp = temp_name(path);
-    {
-      std::ofstream f(tmp);
-      if (!f) throw InputError(path, "", "cannot write the VTK file");
-      out.write_vtu(f);
-      if (!f) throw InputError(path, "", "writing the VTK file failed");
-    }
-    commit(tmp, path);
+    write_atomically(path, [&](std::ostream& f) { out.write_vtu(f); });
     return {path};
   }
 
@@ -566,7 +549,13 @@ struct Solver::Impl {
       out.condition_estimate = condition_estimate(
           K, u, [&](const Vector<double>& b, Vector<double>& x) { direct.vmult(x, b); });
     } else {
-      const CholmodFactor chol(K);
+      const Geometry& g = scene.geometry;
+      const double aspect = std::max(g.width, g.height) / std::min(g.width, g.height);
+      std::ostringstream hint;
+      hint << "the body is " << aspect << " times longer than deep, and the stiffness's "
+           << "condition number grows with the square of that and of the level's cells across "
+           << "the depth (a lower fem.refinements, or a shorter body, helps)";
+      const CholmodFactor chol(K, hint.str());
       const auto solve = [&](const Vector<double>& b, Vector<double>& x) { chol.solve(b, x); };
       solve_and_refine(K, rhs, u, solve, "CHOLMOD (supernodal Cholesky)", out.backward_error,
                        out.refinement_change);
@@ -704,24 +693,14 @@ struct Solver::Impl {
     const int size = Utilities::MPI::n_mpi_processes(comm);
     const std::string piece = (target.parent_path() / (stem + "_" + std::to_string(rank) + ".vtu"))
                                   .string();
-    {
-      const std::string tmp = temp_name(piece);
-      std::ofstream f(tmp);
-      out.write_vtu(f);
-      f.close();
-      commit(tmp, piece);
-      files.push_back(piece);
-    }
+    write_atomically(piece, [&](std::ostream& f) { out.write_vtu(f); });
+    files.push_back(piece);
     MPI_Barrier(comm);
     if (rank == 0) {
       std::vector<std::string> names;
       for (int r = 0; r < size; ++r) names.push_back(stem + "_" + std::to_string(r) + ".vtu");
       const std::string pvtu = (target.parent_path() / (stem + ".pvtu")).string();
-      const std::string tmp = temp_name(pvtu);
-      std::ofstream f(tmp);
-      out.write_pvtu_record(f, names);
-      f.close();
-      commit(tmp, pvtu);
+      write_atomically(pvtu, [&](std::ostream& f) { out.write_pvtu_record(f, names); });
       files.push_back(pvtu);
     }
     return files;

@@ -164,6 +164,7 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
       if (cache && st.files.size() == 1) cache->save_vtu(finest, st.files.front());
     }
   }
+  if (cache) st.warnings = cache->problems();
   // What every value that did not settle owes to the stop.
   std::string why;
   const std::string last = std::to_string(levels.back());

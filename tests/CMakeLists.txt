@@ -22,6 +22,9 @@ bbm_add_test(test_unit unit
   test_stress.cc test_verdicts.cc test_study.cc test_homogenise.cc test_policy.cc
   test_spectrum.cc test_fem_stack.cc test_force_bounds.cc)
 bbm_add_test(test_robust robust test_robust.cc)
+# Issue 23: names, bounded parsing, caches that cannot lie, atomic and locked outputs, extremes.
+bbm_add_test(test_safety robust test_safety.cc test_safety_cache.cc test_safety_outputs.cc)
+target_link_libraries(test_safety PRIVATE ZLIB::ZLIB)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
   test_verdicts_cli.cc test_transfer.cc test_failure.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
