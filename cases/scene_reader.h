@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <algorithm>
 #include <set>
 #include <sstream>
 #include <string>
@@ -14,6 +15,7 @@
 #define TOML_ENABLE_FORMATTERS 0
 #include <toml++/toml.h>
 
+#include "cases/nearest.h"
 #include "cases/scene.h"
 
 namespace bbm::scene_detail {
@@ -65,6 +67,17 @@ class TableReader {
   }
   [[noreturn]] void fail(const std::string& key, const std::string& reason,
                          const toml::node* where = nullptr) const {
+    // A required key missing beside an unknown one that is a typo of it: say both
+    // ("material.young: missing ...; the table has youngs: did you mean young?").
+    if (reason.rfind("missing", 0) == 0 && !t_.contains(key)) {
+      for (auto&& [k, v] : t_) {
+        const std::string other(k.str());
+        if (!used_.count(other) && other != key &&
+            nearest_name(other, std::set<std::string>{key}) == key)
+          ctx_.fail(full(key), reason + "; the table has " + other + ", an unknown key: did you "
+                                            "mean " + key + "?", &v);
+      }
+    }
     ctx_.fail(full(key), reason, where ? where : t_.get(key));
   }
 
@@ -188,7 +201,10 @@ class TableReader {
   void finish() const {
     for (auto&& [k, v] : t_) {
       const std::string key(k.str());
-      if (!used_.count(key)) ctx_.fail(full(key), "unknown key", &v);
+      if (used_.count(key)) continue;
+      const std::string near = nearest_name(key, used_);
+      ctx_.fail(full(key), "unknown key" + (near.empty() ? std::string() : "; did you mean " + near + "?"),
+                &v);
     }
   }
 

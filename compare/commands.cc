@@ -303,7 +303,7 @@ int cmd_run(const RunOptions& o, std::ostream& out) {
     if (!quiet) co.dem.progress = progress_line(s);
     CaseComparison c = compare_case(s, lam, co);
     check_finite(s, c.dem_metrics);
-    if (root) warn(c);
+    if (root && !quiet) warn(c);  // --quiet: errors and failures only
     all.push_back(in_place(case_json(c), folder));
     csv += csv_rows(c);
     if (!quiet) print_case(c, out);
@@ -569,10 +569,11 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
     const dem::Calibration c = dem::calibrate(s, s.paper->lambdas);
     const CalibrationCheck chk = check_calibration(s, c);
     calibrations.push_back(calibration_json(s, c));
-    out << s.name << " (" << packing_name(s.dem.packing) << ", " << c.particles
-        << " particles): Table 1 within " << fixed(100 * chk.worst_rel, 2) << "% (tolerance "
-        << fixed(100 * s.paper->tolerance, 1) << "%) " << (chk.pass ? "pass" : "FAIL") << "\n";
-    if (!o.quiet) out << calibration_table_text(s, c);
+    if (!o.quiet)
+      out << s.name << " (" << packing_name(s.dem.packing) << ", " << c.particles
+          << " particles): Table 1 within " << fixed(100 * chk.worst_rel, 2) << "% (tolerance "
+          << fixed(100 * s.paper->tolerance, 1) << "%) " << (chk.pass ? "pass" : "FAIL") << "\n"
+          << calibration_table_text(s, c);
     cal_md << "### " << s.name << " (" << packing_name(s.dem.packing) << ", spacing "
            << s.dem.spacing << " m, " << c.particles << " particles, " << c.bonds << " bonds)\n\n"
            << calibration_table_md(s, c) << "\nTable 1 tolerance " << 100 * s.paper->tolerance
@@ -590,7 +591,7 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
     co.fem_cache_dir = fem_cache_dir_of(o.fem_cache, o.fem_cache_dir);
     CaseComparison c = compare_case(s, s.dem.lambda(), co);
     check_finite(s, c.dem_metrics);
-    if (root) warn(c);
+    if (root && !o.quiet) warn(c);  // --quiet: errors and failures only
     done.push_back(std::move(c));
   }
   // Across particle-size families first: it flags metrics singular and skips their gates.
@@ -646,7 +647,9 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
     folder.commit();
   }
   for (const auto& f : failures) out << "FAIL " << f << "\n";
-  out << "verify: " << scenes.size() << " scene(s), "
+  const bool failed = !failures.empty() || !solver_failures.empty();
+  if (!o.quiet || failed)
+    out << "verify: " << scenes.size() << " scene(s), "
       << (failures.empty() && solver_failures.empty()
               ? "all checks pass"
               : std::to_string(failures.size() + solver_failures.size()) + " FAILED")

@@ -5,8 +5,10 @@
 //   not be written (a full disk, a folder made read-only during the run: the OS reason is named).
 #include <CLI/CLI.hpp>
 #include <iostream>
+#include <set>
 
 #include "cases/scene.h"
+#include "cases/nearest.h"
 #include "compare/commands.h"
 #include "compare/failure.h"
 #include "compare/paths.h"
@@ -37,6 +39,7 @@ int main(int argc, char** argv) {
 
   compare::RunOptions run;
   auto* run_cmd = app.add_subcommand("run", "Solve one scene and report its metrics");
+  run_cmd->footer("Example: bbm run cases/fixed_beam.toml --set dem.spacing=0.05 --out my_run");
   run_cmd->add_option("scene", run.scene, "scene file (*.toml)")->required();
   run_cmd->add_option("--set", sets, "override a scene key: --set dem.spacing=0.05")
       ->allow_extra_args(false);
@@ -70,6 +73,7 @@ int main(int argc, char** argv) {
   compare::CalibrateOptions cal;
   std::string lambdas;
   auto* cal_cmd = app.add_subcommand("calibrate", "Fit d/d_a = a lambda^b on an axial column");
+  cal_cmd->footer("Example: bbm calibrate cases/axial_mesh1.toml --lambdas 1.0,0.85,0.7,0.5");
   cal_cmd->add_option("scene", cal.scene, "axial column scene (*.toml)")->required();
   cal_cmd->add_option("--lambdas", lambdas, "comma-separated lambdas, e.g. 1.0,0.85,0.7,0.5");
   cal_cmd->add_option("--set", sets, "override a scene key")->allow_extra_args(false);
@@ -81,11 +85,12 @@ int main(int argc, char** argv) {
 
   compare::VerifyOptions ver;
   auto* ver_cmd = app.add_subcommand("verify", "Run every shipped case and check the gates");
+  ver_cmd->footer("Example: bbm verify --out my_verify");
   ver_cmd->add_option("--cases", ver.cases_dir,
                       "folder of scene files (default: the source tree's cases/, found from this "
                       "bbm's build folder)");
   ver_cmd->add_option("--out", ver.out_dir, "output folder (default: build/verify/ beside this bbm)");
-  ver_cmd->add_flag("--quiet,-q", ver.quiet, "print only the summary lines");
+  ver_cmd->add_flag("--quiet,-q", ver.quiet, "print nothing but errors and failures");
   ver_cmd->add_option("--threads", ver.threads, "threads, as for run")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();
@@ -96,6 +101,7 @@ int main(int argc, char** argv) {
   bool study_no_cache = false;
   auto* study_cmd = app.add_subcommand(
       "study", "Accuracy against cost: sweep the DEM and the FEM of a scene or family");
+  study_cmd->footer("Example: bbm study fixed_beam --quick   (or: bbm study --failure stability)");
   // Either a scene or family (issue 13's accuracy-cost sweep) or --failure NAME (issue 14's
   // failure studies); exactly one, checked below.
   auto* study_target = study_cmd->add_option(
@@ -123,6 +129,7 @@ int main(int argc, char** argv) {
   compare::TransferCmdOptions tra;
   auto* tra_cmd = app.add_subcommand(
       "transfer", "The transfer table: scenes x packings x sizes x calibration policies");
+  tra_cmd->footer("Example: bbm transfer --quick --packings hexagonal");
   tra_cmd->add_option("--out", tra.out_dir, "output folder (default: build/transfer/)");
   tra_cmd->add_flag("--quick", tra.quick, "the fixed and deep beams at 5 and 10 rows only");
   tra_cmd->add_flag("--quiet,-q", tra.quiet, "print only the summary line");
@@ -138,6 +145,21 @@ int main(int argc, char** argv) {
   auto* help_cmd = app.add_subcommand("help", "Print this help, or a command's: bbm help run");
   help_cmd->add_option("command", help_on, "run, calibrate or verify");
 
+  // An unknown command names itself and the commands (CLI11 would say "A subcommand is
+  // required"), with the nearest as a guess.
+  std::set<std::string> names;
+  std::string list;
+  for (const CLI::App* sub : app.get_subcommands({})) {
+    names.insert(sub->get_name());
+    list += (list.empty() ? "" : ", ") + sub->get_name();
+  }
+  if (argc >= 2 && argv[1][0] != '-' && !names.count(argv[1])) {
+    const std::string near = nearest_name(argv[1], names);
+    std::cerr << "bbm: error: command line: unknown command \"" << argv[1] << "\""
+              << (near.empty() ? "" : " (did you mean " + near + "?)") << "; the commands are "
+              << list << " (see bbm --help)\n";
+    return 2;
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -20,7 +20,7 @@ bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
   test_vtk.cc test_fem.cc test_compare.cc test_supports.cc
   test_stress.cc test_verdicts.cc test_study.cc test_homogenise.cc test_policy.cc
-  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc)
+  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc test_messages.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 # Issue 23: names, bounded parsing, caches that cannot lie, atomic and locked outputs, extremes.
 bbm_add_test(test_safety robust test_safety.cc test_safety_cache.cc test_safety_outputs.cc)

@@ -512,17 +512,18 @@ TEST(Cli, SlowlyGrowingPrintedRunExits3) {
 
 // Where the DEM is out of its depth it says so, one line on stderr and in the report, and the
 // run still succeeds: 3 particle rows across the fixed beam's depth (square packing, spacing
-// 0.5 m: rows at y = 0, 0.5, 1), and lambda = 1 (bonds as deep as long).
+// 0.5 m: rows at y = 0, 0.5, 1), and lambda = 1 (bonds as deep as long). Not under --quiet,
+// which prints errors only (tests/test_messages.cc).
 TEST(Cli, WarningsForFewRowsAndDeepBondsAreNotFailures) {
   const fs::path dir = fresh_dir("bbm_warn_");
-  const Outcome rows = cli("run " + kCases + "/fixed_beam.toml --quiet --only dem --set "
+  const Outcome rows = cli("run " + kCases + "/fixed_beam.toml --only dem --set "
                            "dem.packing=square --set dem.spacing=0.5 --out " + dir.string());
   EXPECT_EQ(rows.code, 0) << rows.err;
   EXPECT_EQ(lines(rows.err), 1) << rows.err;
   EXPECT_EQ(rows.err.rfind("bbm: warning: fixed_beam: only 3 particle rows across", 0), 0u)
       << rows.err;
   EXPECT_NE(slurp(dir / "report.md").find("**Warning**: only 3 particle rows"), std::string::npos);
-  const Outcome deep = cli("run " + kCases + "/fixed_beam.toml --quiet --only dem --set "
+  const Outcome deep = cli("run " + kCases + "/fixed_beam.toml --only dem --set "
                            "dem.lambda=1.0 --out " + dir.string());
   EXPECT_EQ(deep.code, 0) << deep.err;
   EXPECT_EQ(lines(deep.err), 1) << deep.err;
