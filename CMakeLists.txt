@@ -14,7 +14,8 @@ option(BBM_FUZZ "Build only the libFuzzer target of scene parsing (needs clang)"
 if(BBM_FUZZ)
   find_package(tomlplusplus REQUIRED)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
-  add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc)
+  add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc
+  cases/cut_statics.cc)
   target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
   target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
   add_executable(fuzz_scene tests/fuzz/fuzz_scene.cc)
@@ -43,7 +44,8 @@ add_link_options(-Wl,--as-needed)
 add_compile_options(-Wall -Wextra)
 
 # cases: scene schema, loader, closed forms. The root of the dependency direction.
-add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc)
+add_library(bbm_scene cases/scene.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc
+  cases/cut_statics.cc)
 target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
 
@@ -52,7 +54,8 @@ target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
 add_library(bbm_dem dem/packing.cc dem/model.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc dem/explicit.cc
   dem/vtk_output.cc dem/run.cc
   dem/stress.cc dem/diagnostics.cc dem/spd_factor.cc
-  dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc dem/force_bounds.cc)
+  dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc dem/force_bounds.cc
+  dem/section.cc)
 # cholmod: the static solve's and the spectrum's supernodal Cholesky (dem/spd_factor.h).
 find_path(CHOLMOD_INCLUDE_DIR cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
 target_include_directories(bbm_dem SYSTEM PRIVATE ${CHOLMOD_INCLUDE_DIR})
@@ -110,7 +113,7 @@ add_library(bbm_compare compare/report.cc compare/compare.cc compare/bars.cc com
   compare/study.cc compare/study_report.cc compare/transfer.cc
   compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc
   compare/failure_svg.cc compare/failure_warnings.cc compare/failure_resolution.cc
-  compare/failure_corner.cc compare/failure_solver.cc)
+  compare/failure_corner.cc compare/failure_solver.cc compare/resultants.cc)
 target_link_libraries(bbm_compare PUBLIC bbm_dem bbm_fem_stack nlohmann_json::nlohmann_json)
 
 add_executable(bbm compare/main.cc)

@@ -3,45 +3,23 @@
 #include <algorithm>
 #include <cmath>
 
+#include "dem/section.h"
 #include "dem/stress.h"
 
 namespace bbm::compare {
 
-// Resultants of the bond forces the right part exerts on the left part across x = x0, about
-// (x0, yc): N, V [N] and M [N m], counter-clockwise (sagging) positive, as the FEM's.
+// The cut's rule and sum are dem/section.h's: the bonds and anchors across the split, about
+// (x0, yc).
 fem::Sampler::Resultants dem_section(const dem::Model& m, const dem::Result& r, double x0,
                                      double yc) {
+  const dem::SectionForces f =
+      dem::section_forces(m, r.u, r.bonds, dem::section_cut(m, x0, yc));
   fem::Sampler::Resultants out;
-  const auto& B = m.bonds;
-  const auto& p = m.particles;
-  for (int b = 0; b < B.size(); ++b) {
-    const int i = B.i[b], j = B.j[b];
-    const bool i_left = p.x[i] < x0, j_left = p.x[j] < x0;
-    if (i_left == j_left) continue;
-    const double c = B.c[b], s = B.s[b];
-    // Local end forces the nodes exert on the bond (see model.cc): node i (-N, V, Mi),
-    // node j (N, -V, Mj). The bond acts on its particle with the opposite.
-    double fl0, fl1, ml;
-    int left;
-    if (i_left) {
-      left = i;
-      fl0 = -r.bonds.N[b];
-      fl1 = r.bonds.V[b];
-      ml = r.bonds.Mi[b];
-    } else {
-      left = j;
-      fl0 = r.bonds.N[b];
-      fl1 = -r.bonds.V[b];
-      ml = r.bonds.Mj[b];
-    }
-    const double Fx = -(c * fl0 - s * fl1), Fy = -(s * fl0 + c * fl1), M = -ml;
-    out.N += Fx;
-    out.V += Fy;
-    out.M += M + (p.x[left] - x0) * Fy - (p.y[left] - yc) * Fx;
-  }
+  out.N = f.N;
+  out.V = f.V;
+  out.M = f.M;
   return out;
 }
-
 
 DemBars dem_bars(const dem::Model& m, const dem::Result& r, double energy_error,
                  const WindowedDem& w, const std::map<std::string, int>& window_particles,

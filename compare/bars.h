@@ -15,7 +15,8 @@
 
 namespace bbm::compare {
 
-// Resultants of the bond forces the right part exerts on the left part across x = x0, about
+// Resultants the right part exerts on the left part across the cut at x = x0 (dem/section.h:
+// the particles on the cut go with the nearer end; bonds and wall anchors across), about
 // (x0, yc): N, V [N] and M [N m], counter-clockwise (sagging) positive, as the FEM's.
 fem::Sampler::Resultants dem_section(const dem::Model& m, const dem::Result& r, double x0,
                                      double yc);

@@ -18,6 +18,7 @@
 #include "compare/fields.h"
 #include "cases/supports.h"
 #include "compare/report.h"
+#include "compare/resultants.h"
 #include "dem/vtk_output.h"
 #include "fem_reference/stack.h"
 
@@ -84,7 +85,6 @@ struct Probes {
   int mid = 0, mid_bottom = 0, mid_top = 0, tip = 0;
   std::vector<int> top;
   double cut_quarter = 0, cut_mid = 0, cut_end = 0, yc = 0;
-  double dem_shift = 0;  // the DEM cut sits this far left of the FEM one
 };
 
 int nearest(const dem::Particles& p, double x, double y, bool big_only) {
@@ -113,7 +113,8 @@ Probes probes(const Scene& s, const dem::Particles& p) {
   // Sections are cut where two top-edge particles' tributary lengths meet: the DEM lumps the
   // load of [x_k - s/2, x_k + s/2] at x_k, and only at those boundaries do its lumped loads and
   // the continuous load give the same shear and moment. The FEM is asked at the boundary, the
-  // DEM just left of it (particles exactly on it, such as mesh 2's centre discs, fall right).
+  // DEM at the same cut (particles exactly on it, such as mesh 2's centre discs and the
+  // hexagonal odd rows, go with the nearer end: dem/section.h).
   std::vector<double> bounds;
   for (size_t k = 0; k + 1 < pr.top.size(); ++k)
     bounds.push_back(0.5 * (p.x[pr.top[k]] + p.x[pr.top[k + 1]]));
@@ -131,8 +132,15 @@ Probes probes(const Scene& s, const dem::Particles& p) {
   pr.cut_mid = boundary_near(0.5 * W);
   pr.cut_end = bounds.empty() ? 0.5 * sp : bounds.front();
   pr.yc = 0.5 * H;
-  pr.dem_shift = 1e-6 * sp;
   return pr;
+}
+
+// The DEM is asked at the FEM's cuts: the cut's rule (dem/section.h) moves the split off any
+// particle centre on it, and the moment is taken about the same point as the FEM's.
+std::vector<ResultantQuestion> resultant_questions(const Probes& pr) {
+  return {{"v_quarter_kn", pr.cut_quarter, pr.yc, false},
+          {"m_mid_knm", pr.cut_mid, pr.yc, true},
+          {"m_end_knm", pr.cut_end, pr.yc, true}};
 }
 
 // fem.degree = "auto": the degree whose convergence study reaches fem.tolerance (on every
@@ -297,21 +305,17 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     windowed_dem_metrics(wd, c.dem_metrics, fibres);
     c.dem_metrics["uy_mid_mm"] = r.u[3 * pr.mid + 1] * 1e3;
     c.dem_metrics["uy_tip_mm"] = r.u[3 * pr.tip + 1] * 1e3;
-    const double sh = pr.dem_shift;
-    c.dem_metrics["v_quarter_kn"] =
-        std::abs(dem_section(m, r, pr.cut_quarter - sh, pr.yc).V) * 1e-3;
-    c.dem_metrics["m_mid_knm"] = std::abs(dem_section(m, r, pr.cut_mid - sh, pr.yc).M) * 1e-3;
-    c.dem_metrics["m_end_knm"] = std::abs(dem_section(m, r, pr.cut_end - sh, pr.yc).M) * 1e-3;
+    for (const ResultantQuestion& q : resultant_questions(pr))
+      c.dem_metrics[q.metric] = dem_resultant(m, r, q);
   }
   // An iterative static solve or a converged explicit run bounds ||u - u*||_K: every force and
   // stress metric gets its own bar.
   std::optional<DemBars> bars;
   if (dem_answers && std::isfinite(c.dem.energy_error) && c.dem.force.gateable()) {
-    const double sh = pr.dem_shift;
-    bars = dem_bars(m, r, c.dem.energy_error, wd, fibres,
-                    {{"v_quarter_kn", pr.cut_quarter - sh, pr.yc, false},
-                     {"m_mid_knm", pr.cut_mid - sh, pr.yc, true},
-                     {"m_end_knm", pr.cut_end - sh, pr.yc, true}});
+    std::vector<CutQuestion> cuts;
+    for (const ResultantQuestion& q : resultant_questions(pr))
+      cuts.push_back({q.metric, q.x, q.yc, q.moment});
+    bars = dem_bars(m, r, c.dem.energy_error, wd, fibres, cuts);
   }
   for (const auto& [k, v] : c.dem_metrics) {
     const bool disp = unit_of(k) == "_mm";
@@ -339,6 +343,13 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     }
     c.dem_verdicts[k] = vd;
   }
+  // A resultant is exact only when its definition is too: checked against the cut's statics
+  // where the scene fixes it, else the bar covers the definition (compare/resultants.h).
+  if (dem_answers)
+    for (const ResultantQuestion& q : resultant_questions(pr))
+      if (c.dem_verdicts.count(q.metric))
+        c.dem_verdicts[q.metric] = resultant_verdict(s, m, r, q, c.dem_metrics.at(q.metric),
+                                                     c.dem_verdicts.at(q.metric));
   c.analytic = analytic_metrics(s);
   {  // Closed-form resultants at the cuts actually used.
     double v = 0, mm = 0;

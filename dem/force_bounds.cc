@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "cases/errors.h"
+#include "dem/section.h"
 #include "dem/stress.h"
 
 namespace bbm::dem {
@@ -124,11 +125,13 @@ ForceBars force_bars(const Model& m, const Result& r, double E) {
 SectionBars section_bars(const Model& m, const ForceBars& bars, double x0, double yc) {
   const Bonds& B = m.bonds;
   const Particles& p = m.particles;
+  const SectionCut cut = section_cut(m, x0, yc);
+  const double split = cut.split;
   double n2 = 0, v2 = 0, m2 = 0;
   for (int b = 0; b < B.size(); ++b) {
     const int i = B.i[b], j = B.j[b];
-    const bool i_left = p.x[i] < x0, j_left = p.x[j] < x0;
-    if (i_left == j_left) continue;  // as dem_section: the bonds that cross the cut
+    const bool i_left = p.x[i] < split, j_left = p.x[j] < split;
+    if (i_left == j_left) continue;  // as section_forces: the bonds that cross the split
     const int left = i_left ? i : j;
     const double fx = bars.fx[b], fy = bars.fy[b];
     const double mb = (i_left ? bars.bonds.Mi[b] : bars.bonds.Mj[b]) +
@@ -136,6 +139,18 @@ SectionBars section_bars(const Model& m, const ForceBars& bars, double x0, doubl
     n2 += fx * fx;
     v2 += fy * fy;
     m2 += mb * mb;
+  }
+  // An anchor across the split: each resultant is one linear functional a^T K_a e_k of its
+  // particle's error, bounded by sqrt(a^T K_a a) E (its energy is a term of K's, so it joins the
+  // bonds' quadrature): a = e_x (N), e_y (V), (-(y - yc), x - x0, 1) (M).
+  const double E = bars.energy_error;
+  for (const Anchor& a : m.anchors) {
+    const int k = a.particle;
+    if ((p.x[k] < split) == (a.x < split)) continue;
+    const Eigen::Vector3d am(-(p.y[k] - yc), p.x[k] - x0, 1.0);
+    n2 += a.K(0, 0) * E * E;
+    v2 += a.K(1, 1) * E * E;
+    m2 += am.dot(a.K * am) * E * E;
   }
   return {std::sqrt(n2), std::sqrt(v2), std::sqrt(m2)};
 }

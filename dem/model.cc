@@ -222,6 +222,7 @@ Model build_model(Particles particles, const BondList& list, const Scene& scene,
       const double px = vertical ? (e == Edge::left ? 0.0 : W) : mid;
       const double py = vertical ? mid : (e == Edge::bottom ? 0.0 : H);
       m.loads.push_back({on[q], load.line_load.x * w[q], load.line_load.y * w[q], px, py});
+      add_load_couple(m, m.loads.back());
     }
   }
   apply_bearings(m, scene);

@@ -95,6 +95,19 @@ void apply_bearings(Model& m, const Scene& s) {
   }
 }
 
+// A share of an edge load acts at its point on the edge (the tributary segment's centroid),
+// not at the particle's centre: the hexagonal packing's odd-row end discs sit a radius inside a
+// vertical edge, and an end particle's tributary segment is half a segment to one side. Applied
+// at the centre alone, the model's load would differ from the scene's by the couple
+// (x_f - x_p) x F (on a cantilever loaded on its end, V r per odd row: the section moments fell
+// short of statics by V s / 4). With the couple on the rotation the particle receives exactly
+// the scene's force system, so every free body's statics is the scene's (dem/section.h).
+void add_load_couple(Model& m, const PointLoad& l) {
+  const Particles& p = m.particles;
+  const int k = l.particle;
+  m.f_ext[3 * k + 2] += (l.x - p.x[k]) * l.fy - (l.y - p.y[k]) * l.fx;
+}
+
 void apply_patches(Model& m, const Scene& s) {
   const Particles& p = m.particles;
   for (const PatchLoad& pl : s.patches) {
@@ -113,6 +126,7 @@ void apply_patches(Model& m, const Scene& s) {
       m.loads.push_back({on[q], pl.line_load.x * len, pl.line_load.y * len,
                          vertical ? (pl.edge == Edge::left ? 0.0 : W) : mid,
                          vertical ? mid : (pl.edge == Edge::bottom ? 0.0 : H)});
+      add_load_couple(m, m.loads.back());  // at its point on the edge (above)
     }
   }
 }

@@ -10,6 +10,7 @@
 namespace bbm::dem {
 
 struct Model;
+struct PointLoad;
 
 // The particles of `b`'s edge whose centres lie on the bearing's stretch (within 1e-9 of the
 // edge length), sorted along the edge; for a point, or a plate narrower than the particle
@@ -26,6 +27,10 @@ std::vector<int> bearing_particles(const Particles& p, const Scene& s, const Bea
 //    centre is zero); along the edge, pinned holds every particle, a roller ties them to one
 //    common value; particle rotations are free (each particle is hinged to the plate).
 void apply_bearings(Model& m, const Scene& s);
+
+// Adds to f_ext the couple (x_f - x_p) x F of a load share acting at its point on the edge,
+// about its particle's centre (supports.cc says why).
+void add_load_couple(Model& m, const PointLoad& l);
 
 // Add the patch loads to Model::f_ext: each edge particle gets the load over the overlap of its
 // tributary length (as for an edge load) with the patch, so the forces add up to the patch's
