@@ -18,6 +18,7 @@
 
 #include "cases/scene.h"
 #include "compare/bars.h"
+#include "compare/compare.h"
 #include "dem/model.h"
 #include "dem/policy.h"
 #include "dem/section.h"
@@ -220,6 +221,48 @@ spacing = 0.05
            m.f_ext[3 * k + 2];
     EXPECT_NEAR(M, -P * W - q * W * W / 2 - t * W * H, 1e-9 * P * W) << pk;
   }
+}
+
+}  // namespace
+}  // namespace bbm
+
+namespace bbm {
+namespace {
+
+// The verdicts (compare/resultants.h). On the cantilever every cut is determinate: each
+// resultant of the direct solve is `exact` and its reason says it equals statics. On the fixed
+// beam (clamped both ends) the moments are not fixed by statics: `converged`, the reason says
+// the bar covers the solve and the definition. Under `paper` the hexagonal fixed beam's end cut
+// x = s/2 = r runs through the odd rows' clamped end discs: its bar holds their reactions'
+// moment, so it is far above round-off (at least 1e-6 of the value; the clamp's reactions are
+// of the order of the shear q L / 2 times r).
+TEST(SectionStatics, VerdictIsExactOnlyWhereStaticsChecksTheDefinition) {
+  compare::CompareOptions o;
+  o.run_fem = false;
+  for (const char* po : {"paper", "section"}) {
+    const Scene cant = calibrated(kCantilever, "hexagonal", po);
+    const compare::CaseComparison c = compare::compare_case(cant, cant.dem.lambda(), o);
+    for (const char* k : {"v_quarter_kn", "m_mid_knm", "m_end_knm"}) {
+      const Verdict& v = c.dem_verdicts.at(k);
+      EXPECT_EQ(v.status, Status::exact) << po << " " << k << ": " << v.reason;
+      EXPECT_NE(v.reason.find("equals the scene's statics"), std::string::npos) << v.reason;
+    }
+    // V = P = 100 kN at every cut of the cantilever.
+    EXPECT_NEAR(c.dem_metrics.at("v_quarter_kn"), 100.0, 1e-9);
+  }
+  Scene fixed = test::fixed_beam_scene(0.1);
+  fixed.dem.packing = Packing::hexagonal;
+  dem::resolve_calibration(fixed, "");
+  const compare::CaseComparison c = compare::compare_case(fixed, fixed.dem.lambda(), o);
+  for (const char* k : {"m_mid_knm", "m_end_knm", "v_quarter_kn"}) {
+    const Verdict& v = c.dem_verdicts.at(k);
+    EXPECT_EQ(v.status, Status::converged) << k;
+    EXPECT_NE(v.reason.find("indeterminate"), std::string::npos) << v.reason;
+    EXPECT_NE(v.reason.find("definition"), std::string::npos) << v.reason;
+  }
+  const Verdict& end = c.dem_verdicts.at("m_end_knm");
+  EXPECT_GT(end.error_estimate, 1e-6 * c.dem_metrics.at("m_end_knm")) << end.reason;
+  EXPECT_NE(end.reason.find("other side"), std::string::npos) << end.reason;
 }
 
 }  // namespace
