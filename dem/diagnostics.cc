@@ -31,6 +31,37 @@ std::vector<double> levels(const Particles& p, bool along_y) {
 }
 }  // namespace
 
+std::vector<std::string> plane_warnings(const Scene& s) {
+  const CalibrationPolicy c = s.dem.calibration;
+  if (!s.fem.plane_strain) return {};
+  const double nu_s = s.material.poisson / (1.0 - s.material.poisson);  // nu' of the plane
+  if (c == CalibrationPolicy::lattice || c == CalibrationPolicy::section) {
+    // The square packings match E' and G, never nu' (their nu_xy is 0, or at most 0.22): where
+    // nu' is large the clamps feel the difference. Measured (tests/test_plane_strain.cc scenes,
+    // section policy): DEM/FEM of the deflection 1.002-1.003 at nu = 0.2 (nu' = 0.25),
+    // 1.005-1.009 at nu = 0.3 (0.43), 1.024-1.029 at nu = 0.45 (0.82) at 10 rows and
+    // 1.029-1.032 at 20 rows (a continuum's difference: it does not shrink with the spacing).
+    if (s.dem.packing == Packing::hexagonal || nu_s <= 0.5) return {};
+    return {"fem.plane = \"strain\": the " + std::string(packing_name(s.dem.packing)) +
+            " lattice matches E' and G but cannot reach nu' = nu / (1 - nu) = " + num(nu_s) +
+            " (its nu_xy is at most 0.22); at nu = 0.45 its deflection was measured 2.4-3.2 % "
+            "above the FEM's (L/h = 4 and 6, 10 and 20 rows), not shrinking with the spacing; "
+            "no packing reaches nu' above 1/3 (the hexagonal lattice's range is (-3/7, 1/3))"};
+  }
+  // In plane strain a free fibre has eps_xx = (1 - nu^2) sigma_xx / E: the continuum's bending
+  // stiffness is E' = E / (1 - nu^2), its shear stiffness G is unchanged. These policies set the
+  // bonds from E alone (and lambda), so the DEM's bending answer is that of plane stress.
+  const double nu = s.material.poisson, f = 1.0 / (1.0 - nu * nu);
+  if (f - 1.0 <= 0.01) return {};
+  return {"dem.calibration = \"" + std::string(calibration_name(c)) +
+          "\" sets the bonds from E alone and does not see fem.plane = \"strain\": the "
+          "continuum's bending stiffness is E' = E / (1 - nu^2), E' / E = 1 / (1 - nu^2) = " +
+          num(f, 4) + " (nu = " + num(nu) + "), so expect DEM/FEM of a bending deflection about " +
+          num(f, 4) + " times its plane-stress value (less where shear, with G unchanged, "
+          "carries part of it); dem.calibration = \"lattice\" or \"section\" matches E' and "
+          "nu' = nu / (1 - nu)"};
+}
+
 int rows_across_shorter_side(const Model& m) {
   if (m.particles.size() == 0) return 0;
   return static_cast<int>(levels(m.particles, m.body.height <= m.body.width).size());
@@ -70,6 +101,7 @@ std::vector<std::string> warnings(const Scene& s, const Model& m, double lambda)
                       "whose rows fit the height)");
     }
   }
+  for (const std::string& w : plane_warnings(s)) out.push_back(w);
   const auto [x0, x1] = std::minmax_element(p.x.begin(), p.x.end());
   const auto [y0, y1] = std::minmax_element(p.y.begin(), p.y.end());
   const double tol = 1e-9 * std::max(g.width, g.height);

@@ -21,6 +21,12 @@ int rows_across_shorter_side(const Model& m);
 // pitch is more than 2 % off sqrt(3) r; particle centres that do not span the body.
 std::vector<std::string> warnings(const Scene& s, const Model& m, double lambda);
 
+// fem.plane = "strain" under a policy that calibrates on E alone (paper, column) where the
+// plane changes the continuum's bending stiffness by more than 1 %: the factor 1 / (1 - nu^2);
+// under lattice and section, a square packing where the plane's nu' = nu / (1 - nu) exceeds 1/2
+// (it matches E' and G, not nu': the measured deflection error).
+std::vector<std::string> plane_warnings(const Scene& s);
+
 // An explicit run's failure modes that `bbm study --failure stability` charts (dem/README.md,
 // "Where the methods fail"): mass damping more than 3 times off the heavy-ball optimum (or none),
 // and a converged run that took more than 3 times the steps N_opt the spectrum allows.

@@ -191,7 +191,12 @@ LatticeConstants scene_lattice(const Scene& s, double lambda, double bond_young)
 }
 
 LatticeMatch match_lattice(const Scene& s) {
-  const double E = s.material.young, nu = s.material.poisson;
+  // The continuum the lattice stands for is the scene's plane: in plane strain (eps_zz = 0) the
+  // in-plane law is plane stress's with E' = E / (1 - nu^2), nu' = nu / (1 - nu) (G unchanged:
+  // E' / (2 (1 + nu')) = E / (2 (1 + nu))), so those are the constants to match.
+  const double E0 = s.material.young, nu0 = s.material.poisson;
+  const bool strain = s.fem.plane_strain;
+  const double E = strain ? E0 / (1.0 - nu0 * nu0) : E0, nu = strain ? nu0 / (1.0 - nu0) : nu0;
   const double pitch = scene_pitch(s);
   auto L = [&](double lam) {
     return lattice_constants(s.dem.packing, lam, 1.0, s.dem.small_radius, pitch);
@@ -209,10 +214,25 @@ LatticeMatch match_lattice(const Scene& s) {
   }
   // lambda within the range dem.lambda accepts, (0, 2].
   if (!bisect(f, 1e-3, 2.0, m.lambda)) {
+    // Refused rather than warned: no lambda gives this lattice the material's nu, and what the
+    // mismatch does to a deflection depends on the scene (shear share, clamps), so no warning
+    // could state it honestly; the square packings match E and G at any nu.
     std::ostringstream r;
     r << "the " << packing_name(s.dem.packing) << " lattice cannot match " << m.matched
-      << " of a material with poisson " << nu << " for any lambda in (0, 2]";
+      << " of a material with poisson " << nu0;
+    if (strain) r << " in plane strain (fem.plane = \"strain\": nu' = nu / (1 - nu) = " << nu << ")";
+    r << " for any lambda in (0, 2]";
+    if (s.dem.packing == Packing::hexagonal)
+      r << ": its nu_xy = (1 - lambda^2) / (3 + lambda^2) lies in (-3/7, 1/3) (dem/README.md, "
+           "\"Homogenisation\"); dem.packing = \"square\" or \"square_centered\" match E_x and "
+           "G at any nu";
     throw InputError(s.file, "dem.calibration", r.str());
+  }
+  if (strain) {
+    std::ostringstream n;
+    n << "plane strain: E' = E / (1 - nu^2) = " << E * 1e-9 << " GPa and nu' = nu / (1 - nu) = "
+      << nu << " matched";
+    m.plane = n.str();
   }
   m.bond_young = E / L(m.lambda).Ex();
   m.lattice = lattice_constants(s.dem.packing, m.lambda, m.bond_young, s.dem.small_radius,

@@ -41,10 +41,13 @@ LatticeConstants scene_lattice(const Scene& s, double lambda, double bond_young)
 // constants match the material's. The hexagonal lattice can match E_x and nu_xy (nu in
 // (-1, 1/3]); the square packings cannot reach nu = 0.25 (square: nu = 0; square_centered:
 // nu <= s/(sqrt 2 + s) = 0.22), so for them E_x and G = E / (2 (1 + nu)) are matched and their
-// nu is what it is. `matched` names the pair.
+// nu is what it is. `matched` names the pair. A plane-strain scene (fem.plane = "strain") is
+// matched to its plane's moduli E' = E / (1 - nu^2), nu' = nu / (1 - nu); InputError on
+// dem.calibration when the packing cannot reach them (hexagonal: nu' outside (-3/7, 1/3)).
 struct LatticeMatch {
   double lambda = 0, bond_young = 0;
   std::string matched;   // "E_x and nu_xy" or "E_x and G"
+  std::string plane;     // empty in plane stress; in plane strain, the moduli E', nu' matched
   LatticeConstants lattice;
 };
 LatticeMatch match_lattice(const Scene& s);

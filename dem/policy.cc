@@ -130,6 +130,7 @@ void resolve_calibration(Scene& s, const std::string& cache_dir) {
            << " E: the homogenised lattice's " << m.matched << " are the material's (lattice nu_xy "
            << num(m.lattice.nu_xy(), 3) << ", G/E " << num(m.lattice.G() / s.material.young, 3)
            << ")";
+      if (!m.plane.empty()) note << "; " << m.plane;
       if (d.calibration == CalibrationPolicy::lattice) break;
       const double a = s.dem.spacing;
       const bool hex = d.packing == Packing::hexagonal;
