@@ -1,5 +1,6 @@
 #include "cases/analytic.h"
 
+#include <array>
 #include <cmath>
 
 #include "cases/beam_statics.h"
@@ -51,6 +52,61 @@ std::string analytic_assumptions(const Scene& s) {
       return "Euler-Bernoulli bending plus Timoshenko shear, kappa = 5/6, " + plane +
              "; a clamped end of the plane model also holds the section's warping, which "
              "the beam leaves free (the plane model is slightly stiffer)";
+  }
+  return "";
+}
+
+namespace {
+
+// What a closed form assumes of the scene: the supports (kind per edge, none elsewhere, no
+// bearings) and the load (on one edge only, vertical). Empty when the scene meets it; else each
+// assumption it contradicts, with the first key that does.
+std::string contradiction(const Scene& s, const char* form, const std::array<SupportKind, 4>& sup,
+                          Edge loaded, const char* supports_text, const char* load_text) {
+  std::string supports, load;
+  for (Edge e : kAllEdges)
+    if (supports.empty() && s.support(e) != sup[static_cast<int>(e)])
+      supports = std::string("supports.") + edge_name(e) +
+                 (s.support(e) == SupportKind::none ? " is free" : " is set");
+  if (supports.empty() && !s.bearings.empty()) supports = "supports.bearing is set";
+  for (Edge e : kAllEdges)
+    if (load.empty() && e != loaded && s.load(e).present)
+      load = std::string("loads.") + edge_name(e) + " is set";
+  if (load.empty() && !s.load(loaded).present)
+    load = std::string("loads.") + edge_name(loaded) + " is missing";
+  if (load.empty() && !s.patches.empty()) load = "loads.patch is set";
+  if (load.empty() && s.load(loaded).line_load.x != 0.0)
+    load = std::string("loads.") + edge_name(loaded) + " has a horizontal component";
+  std::string out;
+  if (!supports.empty()) out = std::string("supports: ") + supports_text + " (" + supports + ")";
+  if (!load.empty())
+    out += (out.empty() ? "" : "; ") + std::string("load kind: ") + load_text + " (" + load + ")";
+  return out.empty() ? out : std::string(form) + " assumes " + out;
+}
+
+}  // namespace
+
+std::string analytic_contradiction(const Scene& s) {
+  using K = SupportKind;
+  // Indexed by Edge: left, right, bottom, top.
+  switch (s.analytic) {
+    case AnalyticKind::none: return "";
+    case AnalyticKind::axial:
+      return contradiction(s, "axial", {K::none, K::none, K::fixed, K::none}, Edge::top,
+                           "the bottom edge fixed and no other support",
+                           "a vertical load on the top edge only");
+    case AnalyticKind::fixed_beam_uniform:
+      return contradiction(s, "fixed_beam_uniform", {K::fixed, K::fixed, K::none, K::none},
+                           Edge::top, "both ends (left and right edges) fixed and no other support",
+                           "a uniform vertical load on the top edge only");
+    case AnalyticKind::cantilever_end_load:
+      return contradiction(s, "cantilever_end_load", {K::fixed, K::none, K::none, K::none},
+                           Edge::right, "the left edge fixed and no other support",
+                           "a vertical load on the right (free) end only");
+    case AnalyticKind::simply_supported:
+      if (const std::string why = simple_beam_unsupported(s); !why.empty())
+        return "simply_supported: " + why;
+      return "";
   }
   return "";
 }

@@ -40,6 +40,12 @@ double plane_modulus(const Scene& s);
 // False when the scene has none.
 bool analytic_section(const Scene& s, double x, double& v_kn, double& m_knm);
 
+// Why the scene contradicts its `analytic` form's assumptions, naming the assumption (supports,
+// load kind): e.g. a cantilever form on a beam clamped at both ends, a uniform-load form on an
+// end load. Empty when it does not (or for none). The plane is no assumption: every form uses
+// the plane's modulus E' (plane_modulus). scene.cc refuses a contradiction as bad input.
+std::string analytic_contradiction(const Scene& s);
+
 // The axial column's d_a = F l / (E A) [m] (eq. 11, with E whatever fem.plane says: the
 // calibration's reference), F from the loads, l = height, A = width * thickness. Throws InputError if the scene is not `analytic = "axial"`.
 double axial_reference_displacement(const Scene& s);

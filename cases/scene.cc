@@ -13,6 +13,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "cases/analytic.h"
 #include "cases/beam_statics.h"
 #include "cases/scene_reader.h"
 #include "cases/supports.h"
@@ -117,6 +118,35 @@ Override parse_override(const std::string& assignment) {
     throw InputError("--set", assignment, "expected key=value");
   return {assignment.substr(0, eq), assignment.substr(eq + 1)};
 }
+
+namespace {
+
+// Keys a scene gives that its solver, policy or packing does not use: said, not refused (they
+// are valid, and a --set may switch the solver back), one warning each naming what uses them.
+void unused_dem_keys(Scene& s, const TableReader& d) {
+  auto warn = [&](const std::string& key, const std::string& why) {
+    s.warnings.push_back("dem." + key + ": " + why);
+  };
+  if (s.dem.solver == DemSolver::static_solve)
+    for (const char* k : {"dt", "dt_factor", "alpha", "beta", "damping_ratio", "residual_tol",
+                          "max_steps", "integrator"})
+      if (d.has(k))
+        warn(k, "not used by the static solve (dem.solver = \"static\"); the explicit solver "
+                "(dem.solver = \"explicit\") uses it");
+  if (s.dem.solver == DemSolver::explicit_dynamics && d.has("static_solver"))
+    warn("static_solver", "not used by dem.solver = \"explicit\"; the static solve uses it");
+  if (s.dem.packing != Packing::square_centered && d.has("small_radius"))
+    warn("small_radius", std::string("not used by dem.packing = \"") +
+                             packing_name(s.dem.packing) +
+                             "\"; the square_centered packing's centre discs use it");
+  const CalibrationPolicy c = s.dem.calibration;
+  if ((c == CalibrationPolicy::lattice || c == CalibrationPolicy::section) && d.has("lambda") &&
+      std::isfinite(s.dem.lambdas.front()))
+    warn("lambda", std::string("superseded by dem.calibration = \"") + calibration_name(c) +
+                       "\", which chooses lambda itself; dem.calibration = \"paper\" uses it");
+}
+
+}  // namespace
 
 Scene parse_scene(const std::string& text, const std::string& file,
                   const std::vector<Override>& overrides) {
@@ -316,6 +346,7 @@ Scene parse_scene(const std::string& text, const std::string& file,
     s.dem.max_steps = d.integer("max_steps", s.dem.max_steps, 1, 1000000000L);
     s.dem.max_particles = d.integer("max_particles", s.dem.max_particles, 1, 100000000L);
     d.finish();
+    unused_dem_keys(s, d);
     // The explicit solver holds DOFs, it does not tie them: a rotating plate ties the particles
     // on it to the plate's rotation (dem/supports.cc), which only the static solve takes.
     if (s.dem.solver == DemSolver::explicit_dynamics)
@@ -386,9 +417,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
     ctx.fail("analytic",
              "the closed form is the isotropic material's (E, nu), not material.stiffness's",
              root.get("analytic"));
-  if (s.analytic == AnalyticKind::simply_supported)
-    if (const std::string why = simple_beam_unsupported(s); !why.empty())
-      ctx.fail("analytic", "simply_supported: " + why, root.get("analytic"));
+  if (const std::string why = analytic_contradiction(s); !why.empty())
+    ctx.fail("analytic", why, root.get("analytic"));
 
   if (const toml::table* p = root.optional_table("paper")) {  // [paper]
     TableReader r(*p, "paper", ctx);

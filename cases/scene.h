@@ -251,6 +251,9 @@ struct Scene {
   std::vector<Gate> gates;
   CompareSettings compare;
   long max_memory_mib = 0;  // budget for the peak resident memory of one run [MiB]
+  // Keys given that the scene's solver, policy or kind does not use, one line each naming the
+  // key and what would use it (scene.cc); said at run time as warnings, never refused.
+  std::vector<std::string> warnings;
 
   SupportKind support(Edge e) const { return supports[static_cast<int>(e)]; }
   const EdgeLoad& load(Edge e) const { return loads[static_cast<int>(e)]; }

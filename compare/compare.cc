@@ -282,7 +282,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     c.dem.model = dem::build_model(s, lambda);
   }
   c.files = c.dem.files;
-  c.warnings = c.dem.warnings;
+  c.warnings = s.warnings;  // keys nothing uses (cases/scene.cc)
+  c.warnings.insert(c.warnings.end(), c.dem.warnings.begin(), c.dem.warnings.end());
   if (o.run_fem)  // Q1 in bending, volumetric locking (compare/failure_warnings.cc)
     for (const std::string& w : failure::fem_warnings(s)) c.warnings.push_back(w);
   const dem::Model& m = c.dem.model;

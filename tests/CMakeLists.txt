@@ -20,7 +20,8 @@ bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
   test_vtk.cc test_fem.cc test_compare.cc test_supports.cc
   test_stress.cc test_verdicts.cc test_study.cc test_homogenise.cc test_policy.cc
-  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc test_section_statics.cc)
+  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc test_section_statics.cc
+  test_ignored_keys.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
   test_verdicts_cli.cc test_transfer.cc test_failure.cc test_plane_strain.cc)
