@@ -24,7 +24,7 @@ bbm_add_test(test_unit unit
   test_ignored_keys.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
-  test_verdicts_cli.cc test_transfer.cc test_failure.cc test_plane_strain.cc)
+  test_verdicts_cli.cc test_transfer.cc test_failure.cc test_plane_strain.cc test_probes.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
 # allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
 # (Makefile, test-sanitize). It takes seconds, and make test runs it.
