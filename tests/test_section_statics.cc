@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "cases/cut_statics.h"
 #include "cases/scene.h"
 #include "compare/bars.h"
 #include "compare/compare.h"
@@ -263,6 +264,51 @@ TEST(SectionStatics, VerdictIsExactOnlyWhereStaticsChecksTheDefinition) {
   const Verdict& end = c.dem_verdicts.at("m_end_knm");
   EXPECT_GT(end.error_estimate, 1e-6 * c.dem_metrics.at("m_end_knm")) << end.reason;
   EXPECT_NE(end.reason.find("other side"), std::string::npos) << end.reason;
+}
+
+}  // namespace
+}  // namespace bbm
+
+namespace bbm {
+namespace {
+
+// The statics oracle itself (cases/cut_statics.h), against hand values. A cantilever clamped on
+// the right with P down on the left edge: the left part is free, the right exerts minus its
+// load, V = +P, and about (x, yc) M = -(0 - x)(-P) = -P x. The beam on two plates of
+// kSimple: V = -(R - q x), M = R (x - x_a) - q x^2 / 2. No answer for a cut through a plate,
+// nor for a beam clamped at both ends.
+TEST(SectionStatics, CutStaticsByHand) {
+  Scene c = parse_scene(R"(
+name = "right_clamped"
+[geometry]
+width = 2.0
+height = 0.5
+thickness = 0.5
+[material]
+young = 30e9
+poisson = 0.25
+[supports]
+right = "fixed"
+[loads.left]
+total_force = [0.0, -100e3]
+[dem]
+packing = "square"
+spacing = 0.05
+lambda = 0.7
+)", "inline");
+  const auto a = cut_statics(c, 0.7, 0.25);
+  ASSERT_TRUE(a);
+  EXPECT_NEAR(a->V, 100e3, 1e-6);
+  EXPECT_NEAR(a->M, -100e3 * 0.7, 1e-6);
+  Scene s = parse_scene(kSimple + "packing = \"square\"\nlambda = 0.7\n", "inline");
+  const double q = 20e3, R = q * 3.0 / 2, x = 1.1;
+  const auto b = cut_statics(s, x, 0.15);
+  ASSERT_TRUE(b);
+  EXPECT_NEAR(b->V, -(R - q * x), 1e-6);
+  EXPECT_NEAR(b->M, R * (x - 0.06) - 0.5 * q * x * x, 1e-6);
+  EXPECT_FALSE(cut_statics(s, 0.07, 0.15));  // inside the left plate [0.03, 0.09]
+  EXPECT_FALSE(cut_statics(test::fixed_beam_scene(0.1), 1.5, 0.5));
+  EXPECT_NEAR(load_scale(s), q * 3.0, 1e-6);
 }
 
 }  // namespace
