@@ -442,9 +442,12 @@ int cmd_transfer(const TransferCmdOptions& o, std::ostream& out) {
       {"fixed_beam", "fixed_beam.toml"}, {"cantilever", "cantilever.toml"},
       {"simply_supported", "simply_supported.toml"}, {"axial_mesh2", "axial_mesh2.toml"},
       {"deep_beam", "transfer/deep_beam.toml"}};
+  // Asked by name only (not in the default five): the plane-strain row (issue 26).
+  std::vector<std::pair<std::string, std::string>> named = scene_files;
+  named.push_back({"fixed_beam_plane_strain", "transfer/fixed_beam_plane_strain.toml"});
   std::vector<std::string> files;
   if (!o.scenes.empty()) {
-    files = pick("--scenes", o.scenes, scene_files);
+    files = pick("--scenes", o.scenes, named);
   } else {
     for (const auto& [name, f] : scene_files)
       if (!o.quick || name == "fixed_beam" || name == "deep_beam") files.push_back(f);

@@ -124,7 +124,8 @@ int main(int argc, char** argv) {
   tra_cmd->add_flag("--quiet,-q", tra.quiet, "print only the summary line");
   tra_cmd->add_option("--scenes", tra.scenes,
                       "subset, comma-separated: fixed_beam, cantilever, simply_supported, "
-                      "axial_mesh2, deep_beam (default: all five; --quick: fixed and deep beams)");
+                      "axial_mesh2, deep_beam (default: all five; --quick: fixed and deep beams), "
+                      "fixed_beam_plane_strain (by name only)");
   tra_cmd->add_option("--packings", tra.packings, "subset: square, square_centered, hexagonal");
   tra_cmd->add_option("--rows", tra.rows, "rows across the depth, e.g. 5,10,20 (default: "
                       "5,10,20,30,40)");
