@@ -20,6 +20,7 @@
 #include "cases/scene.h"
 #include "compare/bars.h"
 #include "compare/compare.h"
+#include "compare/resultants.h"
 #include "dem/model.h"
 #include "dem/policy.h"
 #include "dem/section.h"
@@ -309,6 +310,30 @@ lambda = 0.7
   EXPECT_FALSE(cut_statics(s, 0.07, 0.15));  // inside the left plate [0.03, 0.09]
   EXPECT_FALSE(cut_statics(test::fixed_beam_scene(0.1), 1.5, 0.5));
   EXPECT_NEAR(load_scale(s), q * 3.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace bbm
+
+namespace bbm {
+namespace {
+
+// A cut the scene's statics fixes but the DEM's free body does not match is not exact: under
+// `paper` the hexagonal clamp holds the odd rows' end discs at x = r, so a cut at x = 0.013 < r
+// has clamp reactions on its right part. The verdict says it differs from statics and its bar
+// covers the difference (|value - P (L - x)| <= bar).
+TEST(SectionStatics, ACutThatMissesStaticsIsNotExact) {
+  const Scene sc = calibrated(kCantilever, "hexagonal", "paper");
+  const dem::Model m = dem::build_model(sc, sc.dem.lambda());
+  const dem::Result r = dem::post_process(m, dem::solve_static(m));
+  const compare::ResultantQuestion q{"m_end_knm", 0.013, 0.25, true};
+  const double v = compare::dem_resultant(m, r, q);
+  const Verdict vd = compare::resultant_verdict(sc, m, r, q, v, Verdict::exact_value(1e-12));
+  EXPECT_EQ(vd.status, Status::converged) << vd.reason;
+  EXPECT_NE(vd.reason.find("differs from the scene's statics"), std::string::npos) << vd.reason;
+  const double statics = 100.0 * (2.0 - 0.013);  // P (L - x) [kN m]
+  EXPECT_GT(std::abs(v - statics), 1e-3 * statics);  // the clamp's reactions, not round-off
+  EXPECT_LE(std::abs(v - statics), vd.error_estimate * (1 + 1e-12));
 }
 
 }  // namespace
