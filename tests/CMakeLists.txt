@@ -20,13 +20,14 @@ bbm_add_test(test_unit unit
   test_beam.cc test_packing.cc test_model.cc test_scene.cc test_cli.cc test_explicit.cc
   test_vtk.cc test_fem.cc test_compare.cc test_supports.cc
   test_stress.cc test_verdicts.cc test_study.cc test_homogenise.cc test_policy.cc
-  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc test_messages.cc)
+  test_spectrum.cc test_fem_stack.cc test_force_bounds.cc test_section_statics.cc
+  test_ignored_keys.cc test_messages.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 # Issue 23: names, bounded parsing, caches that cannot lie, atomic and locked outputs, extremes.
 bbm_add_test(test_safety robust test_safety.cc test_safety_cache.cc test_safety_outputs.cc)
 target_link_libraries(test_safety PRIVATE ZLIB::ZLIB)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
-  test_verdicts_cli.cc test_transfer.cc test_failure.cc)
+  test_verdicts_cli.cc test_transfer.cc test_failure.cc test_plane_strain.cc test_probes.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
 # allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
 # (Makefile, test-sanitize). It takes seconds, and make test runs it.
