@@ -33,8 +33,16 @@
 //        |v_inf - v2| <= |d2| r / (1 - r),   r = rho^-p_lo,
 //    using the smallest admissible order, not the observed one, so an observed order that is
 //    still above its asymptotic value (the usual pre-asymptotic case) cannot shrink the bound.
-//    Outside the range, or with alternating or growing changes: undetermined, with the reason
+//    Below the range, or with alternating or growing changes: undetermined, with the reason
 //    and no estimate at all (the study goes on refining while it may).
+// 3b. Above the range (faster than the element allows once asymptotic: pre-asymptotic, issue
+//    25): the same bound at the slowest admissible order, when the evidence is a sequence and
+//    not one small change: the last three changes keep one sign and both of the last two
+//    orders are at least p_lo. A tail that keeps shrinking at least at rho^-p_lo per level is
+//    what the bound assumes, and a faster one only makes it more conservative. One fast change
+//    after a change of the other sign, or after a slow one, is a cancellation (two error parts
+//    of opposite sign passing each other) and stays undetermined. Tested as a bound against a
+//    finer solve over every shipped scene and every probe (tests/test_honesty.cc).
 // 4. Converged when that bound is within tol max(|v|, 1e-3 scale); not_converged (with the
 //    bound in the reason) when it is not. The floor 1e-3 scale is the one below which compare/
 //    takes no ratio either (a value of that size is round-off of this scene, e.g. a deflection
@@ -69,10 +77,10 @@
 // reaches every point of the body under uniform refinement (Babuska and Wahlbin's local
 // estimates: local error <= local approximation + the global error in a weak norm, h^(2m)),
 // caps every local quantity at h^(2 lambda). So p_hi = 2m + 0.3: a faster observed order is
-// pre-asymptotic, the smooth part's change cancelling the singular part's, and its last change
-// bounds nothing (an order of 9 is a cancellation, not convergence, issue 10; a window average
-// at the clamped corner of the fixed beam at r = 0.0125 m showed h^4.5 and an error twice the
-// bound an order of 0.98 gives).
+// pre-asymptotic, the smooth part's change cancelling the singular part's, and one such change
+// alone bounds nothing (an order of 9 is a cancellation, not convergence, issue 10; a window
+// average at the clamped corner of the fixed beam at r = 0.0125 m showed h^4.5 and an error
+// twice the bound an order of 0.98 gives): rule 3b asks for three changes of one sign.
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -316,17 +324,36 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
                  ": pre-asymptotic or locking");
     return m;
   }
-  if (!(p <= m.admissible[1])) {
-    undetermined("observed order " + num(p) + " above the admissible " + range + what +
-                 ": the changes shrink faster than the element allows (a cancellation)");
-    return m;
+  // Rule 3b: faster than the element allows once asymptotic. Only a sequence is believed, not
+  // one small change: the last three changes keep one sign and both ratios shrink at least at
+  // the slowest admissible order; then the slowest order's tail bounds the rest.
+  const bool fast = !(p <= m.admissible[1]);
+  if (fast) {
+    const double d0 = n >= 4 ? m.rows[n - 3].change : NAN;
+    const double e1 = n >= 4 ? m.rows[n - 2].order : NAN;
+    const bool three_one_sign = n >= 4 && d0 != 0 && (d0 > 0) == (d2 > 0);
+    if (!(three_one_sign && e1 >= m.admissible[0])) {
+      undetermined("observed order " + num(p) + " above the admissible " + range + what +
+                   (n < 4 ? ": one fast change is no sequence (four levels needed to bound it "
+                            "at the slowest admissible order)"
+                    : !three_one_sign ? ": the change before it had the other sign (a "
+                                        "cancellation, not a sequence)"
+                                      : ": the change before it shrank at order " + num(e1) +
+                                            ", slower than admissible (a cancellation)"));
+      return m;
+    }
   }
   const double rho = h_at(n - 2) / h_at(n - 1);
   const double r = std::pow(rho, -m.admissible[0]);
   const double bound = std::abs(d2) * r / (1.0 - r);
   m.bound = bound;
   m.extrapolated = m.value + d2 / (std::pow(rho, p) - 1.0);
-  const std::string ev = "order " + num(p) + " in " + range + ", bound |d| r/(1 - r) = " +
+  const std::string ev = "order " + num(p) +
+                         (fast ? " (before it " + num(m.rows[n - 2].order) +
+                                     ", three changes of one sign) above " + range +
+                                     ": pre-asymptotic, bounded at the slowest admissible order"
+                               : " in " + range) +
+                         ", bound |d| r/(1 - r) = " +
                          num(bound, 2) + " with r = " + num(rho, 3) + "^-" +
                          num(m.admissible[0]) +
                          (unknown_corner ? " (corner exponent unknown: the degree's rates)" : "");
