@@ -105,7 +105,7 @@ set_source_files_properties(fem_reference/cache.cc PROPERTIES
 
 # compare: what is asked of the solvers, reports; and the CLI (which reaches the FEM solver
 # only through bbm_fem_stack).
-add_library(bbm_compare compare/report.cc compare/compare.cc compare/bars.cc compare/tables.cc
+add_library(bbm_compare compare/report.cc compare/compare.cc compare/requirements.cc compare/bars.cc compare/tables.cc
   compare/commands.cc compare/paths.cc compare/fields.cc compare/extremes.cc compare/family.cc
   compare/study.cc compare/study_report.cc compare/transfer.cc
   compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc

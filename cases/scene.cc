@@ -348,10 +348,14 @@ Scene parse_scene(const std::string& text, const std::string& file,
     } else {
       s.fem.degree = static_cast<int>(r.integer("degree", 2, 1, 4));
     }
-    s.fem.refinements = static_cast<int>(r.integer("refinements", 5, 0, 8));
-    s.fem.first_level = static_cast<int>(r.integer("first_level", 0, 0, 8));
-    if (s.fem.first_level > s.fem.refinements)
+    s.fem.refinements_given = r.has("refinements");
+    s.fem.refinements = static_cast<int>(r.integer("refinements", 5, 0, FemSettings::kMaxLevel));
+    s.fem.first_level =
+        static_cast<int>(r.integer("first_level", 0, 0, FemSettings::kMaxLevel));
+    if (s.fem.refinements_given && s.fem.first_level > s.fem.refinements)
       r.fail("first_level", "must not exceed fem.refinements");
+    // Without fem.refinements the study waits for every metric up to level 5 or first_level.
+    if (!s.fem.refinements_given) s.fem.refinements = std::max(5, s.fem.first_level);
     s.fem.adaptive = r.boolean("adaptive", false);
     s.fem.solver = r.choice<std::string>("solver", std::string("cholmod"),
                                          {{"cholmod", "cholmod"}, {"umfpack", "umfpack"}});
@@ -463,6 +467,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
         "corner_exclusion", 0.1, [](double v) { return v >= 0.0 && v < 0.5; }, "in [0, 0.5)");
     s.compare.run_fem = r.boolean("run_fem", true);
     if (r.has("metrics")) s.compare.metrics = r.strings("metrics");
+    if (r.has("require")) s.compare.require = r.strings("require");
+    // Deprecated: checked as before (bad input stays bad input), then ignored with a warning.
     if (const toml::node* a = r.get("allow_unconverged"); a && a->is_array())
       s.compare.allow_unconverged_metrics = r.strings("allow_unconverged");
     else if (a && !a->is_boolean())
@@ -471,7 +477,16 @@ Scene parse_scene(const std::string& text, const std::string& file,
                  type_name(*a),
              a);
     else
-      s.compare.allow_unconverged = r.boolean("allow_unconverged", false);
+      r.boolean("allow_unconverged", false);
+    if (r.has("allow_unconverged")) {
+      s.compare.allow_unconverged_given = true;
+      s.deprecations.push_back(
+          "compare.allow_unconverged: deprecated, and it does nothing: a run now fails only on "
+          "a gate it cannot judge or a required value (compared displacements and section "
+          "resultants, compare.require) that is not certified; an uncertified stress extreme "
+          "or window is reported with its reason and never fails the run. Remove the key (it "
+          "goes in the next release)");
+    }
     r.finish();
   }
 

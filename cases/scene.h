@@ -155,7 +155,13 @@ struct FemSettings {
   // fem.degree = "auto": the study picks the degree that reaches fem.tolerance at least cost
   // (compare_case tries 1 to 4; `degree` holds 2 until then, for the budgets at load).
   bool degree_auto = false;
-  int refinements = 5;      // most refinements of the base mesh the convergence study may use
+  // The level up to which the study waits for every metric of converge_on. Given in the scene
+  // (refinements_given), it is also the finest level the study may use; left at its default,
+  // the study goes on past it for the required metrics only (compare/requirements.h), until
+  // they are certified or the DOF budget (max_dofs, max_memory_mib) or kMaxLevel stops it.
+  int refinements = 5;
+  bool refinements_given = false;
+  static constexpr int kMaxLevel = 12;
   int first_level = 0;      // level the study starts at
   double tolerance = 1e-4;  // relative error estimate at which refinement stops
   bool plane_strain = false;
@@ -163,7 +169,9 @@ struct FemSettings {
   std::string solver = "cholmod";  // serial direct solver: cholmod or umfpack
   // Metrics whose verdict decides the stop; empty (the default): every compared metric.
   std::vector<std::string> converge_on;
-  long max_dofs = 4000000;  // budget: no level beyond it is solved (refused if the first is)
+  // Budget: no level beyond it is solved (refused if the first is). Sized for a 2-core machine:
+  // a Q2 level of 1.5 M DOFs is about 10 s of CHOLMOD and 4 GiB there (cases/README.md).
+  long max_dofs = 1500000;
   long memory_max_dofs = 0;  // derived at load: the most DOFs Scene::max_memory_mib allows
   long dof_budget() const {
     return memory_max_dofs > 0 ? std::min(max_dofs, memory_max_dofs) : max_dofs;
@@ -212,16 +220,14 @@ struct CompareSettings {
   // The paired metrics compared and reported; empty: the default of the scene's kind
   // (compare::default_metrics).
   std::vector<std::string> metrics;
-  // A compared FEM value that is not converged (nor exact, nor singular) makes the run exit 1;
-  // `allow_unconverged = true` lets every one through, a list of metric names those only
-  // (reported as such, their gates evaluated with a note).
-  bool allow_unconverged = false;
+  // Metrics the scene requires certified (exact or converged) besides the default ones (the
+  // compared displacements and section resultants, and what its gates bound): a required
+  // value that is not makes the run exit 1 (compare/requirements.h).
+  std::vector<std::string> require;
+  // Deprecated (issue 25): compare.allow_unconverged is read, validated and otherwise ignored;
+  // the run says so in a warning. The names are still checked against the compared metrics.
+  bool allow_unconverged_given = false;
   std::vector<std::string> allow_unconverged_metrics;
-  bool allows_unconverged(const std::string& metric) const {
-    return allow_unconverged ||
-           std::find(allow_unconverged_metrics.begin(), allow_unconverged_metrics.end(),
-                     metric) != allow_unconverged_metrics.end();
-  }
 };
 
 // Closed-form reference a scene may name.
@@ -237,6 +243,9 @@ struct Scene {
   // Scenes of one family differ only in the particle size (dem.spacing): verify compares them
   // for metrics that grow as the discs shrink (singular in particle size, never gated).
   std::string family;
+  // Keys the scene still uses that are deprecated: one warning each, printed by the CLI
+  // ("file: key: what it does now").
+  std::vector<std::string> deprecations;
   Geometry geometry;
   Material material;
   std::array<SupportKind, 4> supports{SupportKind::none, SupportKind::none, SupportKind::none,

@@ -1,4 +1,5 @@
 #include "compare/commands.h"
+#include "compare/requirements.h"
 
 #include <algorithm>
 #include <chrono>
@@ -94,9 +95,14 @@ std::string tolerance_note(const fem::Study& st) {
                            : " (fem.tolerance not reached by fem.refinements)";
 }
 
-// A compared FEM value not converged fails the run (exit 1) unless the scene allows it.
+// A required FEM value not certified, or a gate that cannot be judged, fails the run (exit 1).
 void add_unconverged(const CaseComparison& c, std::vector<std::string>& failures) {
-  for (const auto& line : unconverged_compared(c)) failures.push_back(line);
+  for (const auto& line : required_failures(c)) failures.push_back(line);
+}
+
+// One warning per deprecated key the scene still uses.
+void warn_deprecated(const Scene& s) {
+  for (const std::string& d : s.deprecations) std::cerr << "bbm: warning: " << s.file << ": " << d << "\n";
 }
 
 // A gate's bound, with the digits that tell min from max (0.9998 is not "1.000").
@@ -163,7 +169,8 @@ void print_case(const CaseComparison& c, std::ostream& out) {
   for (const auto& g : c.gates)
     out << "  gate " << g.gate.metric << " (" << g.gate.on << ", "
         << (g.gate.kind == GateKind::derived ? "derived" : "regression band") << ") "
-        << (g.skipped ? "skipped: " + g.note
+        << (g.unjudged ? "CANNOT BE JUDGED: " + g.note
+            : g.skipped ? "skipped: " + g.note
                       : fixed(g.value, 6) + " in [" + bound(g.gate.min) + ", " +
                             bound(g.gate.max) + "] " + (g.pass ? "pass" : "FAIL"))
         << "\n";
@@ -222,7 +229,7 @@ std::string run_report(const Scene& s, const std::vector<CaseComparison>& done) 
       md << "FEM not run" << (s.compare.run_fem ? " (--only dem)" : " (compare.run_fem = false)")
          << ".\n\n";
     md << failure_md(c) << (c.ran_dem ? body_md(c) + "\n" : "") << table3_md(c) << "\n"
-       << extremes_md(c) << "\n" << reading_md(c) << "\n";
+       << extremes_md(c) << "\n" << uncertified_md(c) << reading_md(c) << "\n";
   }
   if (!s.bearings.empty() || !s.patches.empty())
     md << "Load introduction: the FEM stress at the ends of the bearing plates and loading "
@@ -239,7 +246,8 @@ std::string run_report(const Scene& s, const std::vector<CaseComparison>& done) 
 int cmd_run(const RunOptions& o, std::ostream& out) {
   Scene s = load_scene(o.scene, o.sets);
   dem::resolve_calibration(s, calibration_cache_dir());  // the policy, before any solve
-  scene_metrics(s);  // names in compare.metrics and compare.allow_unconverged, before any solve
+  scene_metrics(s);  // names in compare.metrics, .require, .allow_unconverged, before any solve
+  if (fem::stack::rank() == 0) warn_deprecated(s);
   const bool root = fem::stack::rank() == 0;  // under mpirun only rank 0 talks and writes
   const bool quiet = o.quiet || !root;
   const std::string dir = o.out_dir.empty() ? default_run_dir(s.name) : o.out_dir;
@@ -530,8 +538,10 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
   std::vector<Scene> scenes;
   for (const auto& f : files) {
     scenes.push_back(load_scene(f));
-    scene_metrics(scenes.back());  // compare.metrics and compare.allow_unconverged names
+    scene_metrics(scenes.back());  // compare.metrics, .require and .allow_unconverged names
   }
+  if (fem::stack::rank() == 0)
+    for (const Scene& s : scenes) warn_deprecated(s);
   for (Scene& s : scenes) dem::resolve_calibration(s, calibration_cache_dir());
   if (root) remove_previous_outputs(o.out_dir);  // the folder holds this run's files only
 
@@ -591,7 +601,7 @@ int cmd_verify(const VerifyOptions& opt, std::ostream& out) {
              << tolerance_note(c.fem) << ".\n\n"
              << (c.fem_degree_choice.empty() ? "" : c.fem_degree_choice + ".\n\n")
              << failure_md(c) << body_md(c) << "\n" << table3_md(c) << "\n" << extremes_md(c)
-             << "\n" << reading_md(c) << "\n";
+             << "\n" << uncertified_md(c) << reading_md(c) << "\n";
   }
 
   const double wall =

@@ -18,6 +18,7 @@
 #include "compare/fields.h"
 #include "cases/supports.h"
 #include "compare/report.h"
+#include "compare/requirements.h"
 #include "dem/vtk_output.h"
 #include "fem_reference/stack.h"
 
@@ -64,12 +65,18 @@ std::vector<std::string> scene_metrics(const Scene& s) {
     if (std::find(m.begin(), m.end(), k) == m.end())
       throw InputError(s.file, "compare.allow_unconverged",
                        "\"" + k + "\" is not a compared metric of this scene");
+  for (const auto& k : s.compare.require)
+    if (std::find(all.begin(), all.end(), k) == all.end())
+      throw InputError(s.file, "compare.require", "unknown metric \"" + k + "\"");
+    else if (std::find(m.begin(), m.end(), k) == m.end())
+      throw InputError(s.file, "compare.require",
+                       "\"" + k + "\" is not a compared metric of this scene (compare.metrics)");
   return m;
 }
 
 bool CaseComparison::gates_pass() const {
   for (const auto& g : gates)
-    if (!g.skipped && !g.pass) return false;
+    if (g.unjudged || (!g.skipped && !g.pass)) return false;
   return true;
 }
 
@@ -365,6 +372,8 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     fo.plane_strain = s.fem.plane_strain;
     fo.adaptive = s.fem.adaptive;
     fo.direct_solver = s.fem.solver;
+    // Past fem.refinements' default depth the study refines for the required metrics only.
+    fo.required = required_metrics(s, c.asked);
     if (!o.out_dir.empty()) fo.vtu_path = (fs::path(o.out_dir) / ("fem_" + s.name + ".vtu")).string();
     // Default: wait for every compared metric (window and disc averages, resultants); a
     // singular one settles the study too (fem_reference/study.cc), so none is compared at a
@@ -532,9 +541,6 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     // value (ratio, fem_analytic_ratio, a comparison), and which solver did not run.
     const bool comparison = g.metric.rfind("field_", 0) == 0 && c.comparison_verdicts.count(g.metric);
     const bool needs_dem = g.on != "fem_analytic_ratio";
-    // A FEM value neither exact nor converged is gated only where the scene allows it
-    // (compare.allow_unconverged), and the gate then says so.
-    const bool fem_side = g.on == "ratio" || g.on == "fem_analytic_ratio";
     const bool needs_fem = g.on == "ratio" || g.on == "fem_analytic_ratio" || comparison ||
                            g.metric.rfind("field_", 0) == 0;
     if (needs_dem && !o.run_dem) {
@@ -549,9 +555,11 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
       missing("the DEM run failed (" + c.dem.displacement.reason + ")");
     } else if (gv.status == Status::singular) {
       missing("value flagged singular: never gated");
-    } else if (!gv.gateable() && !(fem_side && s.compare.allows_unconverged(g.metric))) {
+    } else if (!gv.gateable()) {
+      // The user asked a question of this value and it has no answer: the run fails (exit 1).
       missing(std::string("value ") + status_name(gv.status) +
-              (gv.reason.empty() ? "" : " (" + gv.reason + ")") + ": not gated");
+              (gv.reason.empty() ? "" : " (" + gv.reason + ")") + ": cannot be judged");
+      gr.unjudged = true;
     } else if (g.on == "ratio") {
       if (c.ratios.count(g.metric))
         gr.value = c.ratios.at(g.metric);
@@ -581,39 +589,20 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
     // A value within +- e of the truth passes when all of [v - e, v + e] is inside the bounds
     // and fails when none of it is; otherwise its own error decides nothing: not gated.
     const double e = std::isfinite(gv.error_estimate) ? std::abs(gv.error_estimate) : 0.0;
-    if (!gr.skipped && !gv.gateable())
-      gr.note = std::string("value ") + status_name(gv.status) +
-                ", gated because compare.allow_unconverged allows it";
     if (!gr.skipped) {
       gr.pass = gr.value - e >= g.min && gr.value + e <= g.max;
       const bool fails = gr.value + e < g.min || gr.value - e > g.max;
       if (!gr.pass && !fails) {
         std::ostringstream why;
-        why << "the value's error estimate +- " << e << " straddles a bound: undetermined";
+        why << "the value's error estimate +- " << e << " straddles a bound: cannot be judged";
         missing(why.str());
+        gr.unjudged = true;
       }
     }
     c.gates.push_back(gr);
   }
   c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return c;
-}
-
-std::vector<std::string> unconverged_compared(const CaseComparison& c) {
-  std::vector<std::string> out;
-  if (!c.has_fem) return out;
-  for (const std::string& k : c.asked) {
-    // With the DEM: the metrics compared (a ratio exists); without it (--only fem): those the
-    // study waited for.
-    if (!c.fem.metrics.count(k) || (c.ran_dem ? !c.ratios.count(k) : !c.fem.gated.count(k)))
-      continue;
-    const Verdict& v = c.fem.metrics.at(k).verdict;
-    if (v.gateable() || v.status == Status::singular || c.scene.compare.allows_unconverged(k))
-      continue;
-    out.push_back(c.scene.name + ": " + k + ": FEM value " + status_name(v.status) + ": " +
-                  v.reason);
-  }
-  return out;
 }
 
 nlohmann::json case_json(const CaseComparison& c) {
@@ -667,10 +656,13 @@ nlohmann::json case_json(const CaseComparison& c) {
     e["value"] = g.skipped ? nlohmann::json(nullptr) : finite_or_null(g.value);
     e["pass"] = g.skipped ? nlohmann::json(nullptr) : nlohmann::json(g.pass);
     if (!g.note.empty()) e["note"] = g.note;
+    if (g.unjudged) e["judged"] = false;  // fails the run (exit 1)
     gates.push_back(e);
   }
   j["gates"] = gates;
+  if (c.has_fem) j["uncertified"] = uncertified_json(c);
   j["warnings"] = c.warnings;
+  j["deprecations"] = s.deprecations;
   if (c.ran_dem) {
     const dem::Particles& p = c.dem.model.particles;
     if (p.size() > 0) {

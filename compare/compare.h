@@ -30,6 +30,9 @@ struct GateResult {
   double value = 0.0;
   bool pass = false;
   bool skipped = false;  // the metric was flagged singular or is missing
+  // Skipped because the value it bounds is not certified, or its error bar straddles a bound:
+  // the gate cannot be judged, and the run fails (exit 1).
+  bool unjudged = false;
   std::string note;
 };
 
@@ -86,10 +89,6 @@ fem::MetricFn fem_questions(const Scene& s, const dem::Model& m);  // m must out
 
 CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions& o);
 
-// One line per compared metric (one with a DEM/FEM ratio) whose FEM value is neither exact,
-// converged nor singular, and that compare.allow_unconverged does not let through:
-// "case: metric: FEM value <status>: <reason>". Such a run exits 1.
-std::vector<std::string> unconverged_compared(const CaseComparison& c);
 
 // The DESIGN.md results.json object of one case.
 nlohmann::json case_json(const CaseComparison& c);

@@ -28,7 +28,8 @@ Scene corner_block(double spacing) {
   s.analytic = AnalyticKind::none;
   s.fem.degree = 3;
   s.fem.adaptive = true;
-  s.fem.refinements = 8;  // the schema's most: the corner cell is then below the finest window
+  s.fem.refinements = 8;  // the corner cell is then below the finest window
+  s.fem.refinements_given = true;
   return s;
 }
 

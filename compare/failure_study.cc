@@ -287,6 +287,7 @@ int study_locking(const Files& f, bool quick, std::ostream& out) {
     for (int deg = 1; deg <= 4; ++deg) {
       s.fem.degree = deg;
       s.fem.refinements = deg == 1 ? 5 : 4;
+      s.fem.refinements_given = true;
       CompareOptions o;
       o.run_dem = false;
       const CaseComparison cc = compare_case(s, s.dem.lambda(), o);

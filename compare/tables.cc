@@ -321,7 +321,8 @@ std::string gates_md(const std::vector<const CaseComparison*>& cases) {
         o << "| " << c->scene.name << " | " << g.gate.metric << " | " << g.gate.on << " | "
           << (g.skipped ? "-" : fx(g.value, 4)) << " | " << bound(g.gate.min) << " | "
           << bound(g.gate.max) << " | "
-          << (g.skipped ? "skipped: " + g.note : (g.pass ? "pass" : "**FAIL**")) << " | "
+          << (g.unjudged ? "**cannot be judged** (fails the run): " + g.note
+                      : g.skipped ? "skipped: " + g.note : (g.pass ? "pass" : "**FAIL**")) << " | "
           << (derived ? g.gate.why : g.gate.measured_at + " | " + g.gate.why) << " |\n";
       }
   }

@@ -116,6 +116,7 @@ std::vector<TransferRow> transfer_table(const TransferOptions& o, std::ostream* 
           }
           if (o.fem_tolerance > 0) s.fem.tolerance = o.fem_tolerance;
           s.fem.refinements = std::max(s.fem.refinements, o.fem_refinements);
+          s.fem.refinements_given = true;
           dem::resolve_calibration(s, o.cache_dir);
           CompareOptions co;
           co.fem_study = have_study ? &study : nullptr;

@@ -127,6 +127,9 @@ struct SolveOptions {
   bool adaptive = false;  // refine the 30 % of cells with the largest Kelly indicator per step
   std::string direct_solver = "cholmod";  // serial: "cholmod" (supernodal LLT) or "umfpack"
   std::string vtu_path;   // converge(): write the finest field here (see Solver::write_vtu)
+  // converge(): past fem.refinements, when the scene does not give it, the study goes on while
+  // one of these is not settled (compare/requirements.h: the metrics a run must certify).
+  std::set<std::string> required;
   // Fault injection for tests: the solve of this level throws SolverError as a failed
   // factorisation would (-1: never).
   int fail_at_level = -1;

@@ -23,6 +23,20 @@ bool settled(const ConvergedMetric& m) {
   return s == Status::exact || s == Status::converged || s == Status::singular;
 }
 
+// At or past fem.refinements: a level given in the scene is the last; the default one is where
+// the study stops waiting for every metric, and it goes on for the required ones (those it has:
+// a name it does not compute is not waited for) until they settle or FemSettings::kMaxLevel.
+bool past_depth_done(const Scene& s, const SolveOptions& o, const Study& st, size_t levels,
+                     int level) {
+  if (s.fem.refinements_given || o.adaptive || level >= FemSettings::kMaxLevel) return true;
+  if (levels < 3) return false;
+  for (const std::string& k : o.required) {
+    const auto it = st.metrics.find(k);
+    if (it != st.metrics.end() && !settled(it->second)) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
@@ -134,8 +148,8 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
       st.stop_reason = "tolerance";
       break;
     }
-    if (level >= s.fem.refinements) {
-      st.stop_reason = "refinements";
+    if (level >= s.fem.refinements && past_depth_done(s, o, st, levels.size(), level)) {
+      st.stop_reason = level > s.fem.refinements ? "required" : "refinements";
       break;
     }
     // The next uniform level has about four times the DOFs; stop before the budget.
@@ -167,9 +181,16 @@ Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
   // What every value that did not settle owes to the stop.
   std::string why;
   const std::string last = std::to_string(levels.back());
-  if (st.stop_reason == "refinements")
+  if (st.stop_reason == "refinements" && s.fem.refinements_given)
     why = "the study stopped at level " + last + " (fem.refinements = " +
           std::to_string(s.fem.refinements) + ")";
+  else if (st.stop_reason == "refinements" || st.stop_reason == "required")
+    why = "the study stopped at level " + last + ": it waits for every metric up to level " +
+          std::to_string(s.fem.refinements) + " (fem.refinements' default) and past it for " +
+          "the required ones only, which " +
+          (levels.back() >= FemSettings::kMaxLevel ? "reached the last level " +
+                                                         std::to_string(FemSettings::kMaxLevel)
+                                                   : std::string("are certified"));
   else if (st.stop_reason == "budget")
     why = "the study stopped at level " + last +
           ": the next level would exceed the budget (fem.max_dofs or max_memory_mib)";

@@ -18,6 +18,7 @@ Scene fixed_beam() {
   Scene s = test::fixed_beam_scene();
   s.fem.degree = 2;
   s.fem.refinements = 7;
+  s.fem.refinements_given = true;
   s.fem.tolerance = 1e-4;
   return s;
 }

@@ -112,6 +112,7 @@ TEST(Compare, ShippedGatesAreDerivedOrLabelledRegressionBands) {
 TEST(Compare, DemSectionsAreStatics) {
   Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
   s.fem.refinements = 3;
+  s.fem.refinements_given = true;
   compare::CompareOptions o;
   const compare::CaseComparison c = compare::compare_case(s, 0.715, o);
   const double v = c.dem_metrics.at("v_quarter_kn");

@@ -112,6 +112,7 @@ TEST(FemAccuracy, CornerStressIsFlaggedSingular) {
   // -0.22 twice); at 4-5, -0.23, -0.20.
   Scene capped = s;
   capped.fem.refinements = 5;
+  capped.fem.refinements_given = true;
   capped.fem.tolerance = 1e-4;  // the scene ships 1e-3: keep the study to level 5
   const Study st = converge(
       capped, o, [&](const Sampler& smp) { return standard_answers(capped, smp); },

@@ -196,6 +196,7 @@ TEST(StaticAmg, ForceBarsHoldThroughTheComparedMetrics) {
 TEST(StaticAmg, CompareGivesEveryForceMetricItsBar) {
   Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
   s.fem.refinements = 3;
+  s.fem.refinements_given = true;
   compare::CompareOptions o;
   const compare::CaseComparison d = compare::compare_case(s, 0.715, o);
   s.dem.static_solver = DemStaticSolver::amg;

@@ -327,6 +327,7 @@ TEST(Windows, FemBoxAverageIsExactForTheInterpolant) {
 TEST(Extremes, FixedBeamBendingExtremesSitAtTheClamps) {
   Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
   s.fem.refinements = 3;
+  s.fem.refinements_given = true;
   const compare::CaseComparison c = compare::compare_case(s, 0.715, {});
   ASSERT_FALSE(c.extremes.empty());
   int checked = 0;

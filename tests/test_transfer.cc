@@ -155,6 +155,7 @@ TEST(TransferHeldBack, SquarePackingsMatchTheirOwnContinuum) {
   for (const char* pk : {"square", "square_centered"}) {
     Scene s = parse_scene(held_back(1, pk, 0.1), "held_back.toml");
     s.fem.refinements = 5;  // Q4, 132k DOFs: the bands' changes are below 1e-4 there
+    s.fem.refinements_given = true;
     dem::resolve_calibration(s, "");
     const dem::LatticeMatch lm = dem::match_lattice(s);
     const dem::LatticeConstants& L = lm.lattice;

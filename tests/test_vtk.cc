@@ -152,6 +152,7 @@ TEST(Vtk, FemFieldReadsBack) {
   const fs::path dir = fresh_dir("bbm_vtk_fem_");
   Scene s = load_scene(BBM_SOURCE_DIR "/cases/fixed_beam.toml");
   s.fem.refinements = 2;
+  s.fem.refinements_given = true;
   s.fem.degree = 2;  // the scene ships Q3; the patch count below is Q2's
   const fem::Study st = compare::run_fem_study(s, (dir / "fem.vtu").string());
   ASSERT_EQ(st.files.size(), 1u);
