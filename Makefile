@@ -22,8 +22,11 @@ build: configure
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
+# The shipped scenes, then the probes (cases/probes/: scenes a user would write, default keys),
+# each set with its own report; both must pass.
 verify: build
 	$(BUILD)/bin/bbm verify --out $(BUILD)/verify
+	$(BUILD)/bin/bbm verify --cases cases/probes --out $(BUILD)/verify/probes
 
 # Accuracy against cost (compare/study.h): the DEM and FEM sweep of a scene family in one
 # process, study.json / study.csv / report.md, then the charts (python3-matplotlib, PNG + SVG).
