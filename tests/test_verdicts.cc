@@ -113,6 +113,40 @@ TEST(Verdicts, OrdersOutsideTheRangeAreUndeterminedNeverSingular) {
   EXPECT_NE(g.verdict.reason.find("never singular"), std::string::npos) << g.verdict.reason;
 }
 
+// Rule 3b (issue 25): v_k = 1 + 2^(-3k), order 3 exactly, above the admissible 1.862: three
+// changes of one sign, both orders above p_lo, so the bound of the slowest admissible order,
+// |d| r / (1 - r) with r = 2^-1.26214, is given, and it holds: the true remaining error is the
+// geometric tail |d| q / (1 - q), q = 2^-3 (0.143 |d| against the bound's 0.716 |d|). The same
+// fast last change after a change of the other sign (a cancellation: 1, 0.9, 0.95, 0.9501) or
+// after a slow one (order 0.5 before it), or with only three levels, stays undetermined.
+TEST(Verdicts, FastMonotoneSequencesAreBoundedAtTheSlowestOrder) {
+  std::vector<double> v;
+  for (int k = 0; k < 5; ++k) v.push_back(1 + std::pow(2.0, -3.0 * k));
+  const double d = std::pow(2.0, -12) - std::pow(2.0, -9);
+  const double r = std::pow(2.0, -(2 * williams_clamped_free(2.2) - 0.3));
+  const ConvergedMetric c = analyse_convergence(study_of(v, MetricKind::displacement, 1e-1));
+  ASSERT_EQ(c.verdict.status, Status::converged) << c.verdict.reason;
+  EXPECT_NEAR(c.order, 3.0, 1e-9);
+  EXPECT_NEAR(c.verdict.error_estimate, std::abs(d) * r / (1 - r), 1e-6 * std::abs(d));
+  EXPECT_GE(c.verdict.error_estimate, std::pow(2.0, -12));  // the true error of the last level
+  EXPECT_NE(c.verdict.reason.find("slowest admissible order"), std::string::npos);
+  const ConvergedMetric flip =
+      analyse_convergence(study_of({1.0, 0.9, 0.95, 0.9501}, MetricKind::stress_average));
+  EXPECT_EQ(flip.verdict.status, Status::undetermined);
+  EXPECT_TRUE(std::isnan(flip.verdict.error_estimate));
+  EXPECT_NE(flip.verdict.reason.find("other sign"), std::string::npos) << flip.verdict.reason;
+  const ConvergedMetric slow_first = analyse_convergence(
+      study_of({1.0, 1.1, 1.1 + 0.1 * std::sqrt(0.5), 1.1 + 0.1 * std::sqrt(0.5) + 1e-4},
+               MetricKind::displacement));
+  EXPECT_EQ(slow_first.verdict.status, Status::undetermined);
+  EXPECT_NE(slow_first.verdict.reason.find("slower than admissible"), std::string::npos)
+      << slow_first.verdict.reason;
+  const ConvergedMetric three =
+      analyse_convergence(study_of({v[0], v[1], v[2]}, MetricKind::displacement));
+  EXPECT_EQ(three.verdict.status, Status::undetermined);
+  EXPECT_NE(three.verdict.reason.find("four levels needed"), std::string::npos);
+}
+
 // v_k = 3 + 2 h_k^(lambda - 1), h_k = 2^-k, sitting at the corner: the changes grow by
 // 2^(1 - lambda) per level, so the observed exponent is lambda - 1 exactly. Four levels:
 // singular, with the exponents and the location. Three levels: undetermined (too few). The same
