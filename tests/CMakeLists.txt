@@ -23,7 +23,7 @@ bbm_add_test(test_unit unit
   test_spectrum.cc test_fem_stack.cc test_force_bounds.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
-  test_verdicts_cli.cc test_transfer.cc test_failure.cc)
+  test_verdicts_cli.cc test_transfer.cc test_failure.cc test_probes.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
 # allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
 # (Makefile, test-sanitize). It takes seconds, and make test runs it.
@@ -47,6 +47,11 @@ set_tests_properties(allocator_keeps_large_blocks PROPERTIES LABELS unit SKIP_RE
 add_test(NAME verify_gates
   COMMAND bbm verify --quiet --cases ${CMAKE_SOURCE_DIR}/cases --out ${CMAKE_BINARY_DIR}/verify-ctest)
 set_tests_properties(verify_gates PROPERTIES LABELS accuracy TIMEOUT 300)
+# The probes (cases/probes/: scenes a user would write, default keys): each must exit 0.
+add_test(NAME verify_probes
+  COMMAND bbm verify --quiet --cases ${CMAKE_SOURCE_DIR}/cases/probes
+          --out ${CMAKE_BINARY_DIR}/verify-probes-ctest)
+set_tests_properties(verify_probes PROPERTIES LABELS accuracy TIMEOUT 600)
 
 # Every VTK output kind (serial .vtm, .pvd frames, the MPI .vtm) opened with VTK's own readers
 # under ParaView's or VTK's Python, whichever is installed (skipped when neither is).

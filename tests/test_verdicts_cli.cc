@@ -68,7 +68,9 @@ const BbmRun& fixed_beam_reference() {
 // never "tolerance reached"; the displacement gates are not gated on it, and the run exits 1
 // with one line naming the case, the metric and why. The bound holds against the Q3 value.
 TEST(VerdictsCli, ShearLockingIsNotConverged) {
-  const BbmRun r = bbm_run(kFixedBeam, "--set fem.degree=1");
+  // Capped at level 5 (fem.refinements given): the study this scenario is about. Without the
+  // cap it would go on for the required deflections up to fem.max_dofs.
+  const BbmRun r = bbm_run(kFixedBeam, "--set fem.degree=1 --set fem.refinements=5");
   EXPECT_EQ(r.code, 1) << r.err;
   ASSERT_TRUE(r.fem.is_object()) << r.err;
   EXPECT_EQ(r.fem["reached_tolerance"], false);
@@ -85,7 +87,7 @@ TEST(VerdictsCli, ShearLockingIsNotConverged) {
   const double v = r.fem["metrics"]["uy_max_mm"]["value"].get<double>();
   EXPECT_GE(r.fem["metrics"]["uy_max_mm"]["bound"].get<double>() + truth_err,
             std::abs(v - truth));
-  EXPECT_NE(r.err.find("bbm: FAIL fixed_beam: uy_max_mm: FEM value not_converged: "),
+  EXPECT_NE(r.err.find("bbm: FAIL fixed_beam: uy_max_mm: FEM value not_converged, required "),
             std::string::npos) << r.err;
   EXPECT_NE(r.err.find("fem.refinements = 5"), std::string::npos) << r.err;
   for (const auto& g : r.all["gates"]) {
@@ -101,7 +103,8 @@ TEST(VerdictsCli, ShearLockingIsNotConverged) {
 // of the same scene is 13 % away, so any estimate here would have been false.
 TEST(VerdictsCli, VolumetricLockingIsUndeterminedNeverSingular) {
   const std::string strain =
-      "--set fem.plane=strain --set material.poisson=0.499 --only fem --set fem.degree=";
+      "--set fem.plane=strain --set material.poisson=0.499 --only fem --set fem.refinements=5 "
+      "--set fem.degree=";
   const BbmRun r = bbm_run(kFixedBeam, strain + "1");
   EXPECT_EQ(r.code, 1) << r.err;
   EXPECT_EQ(r.fem["reached_tolerance"], false);
@@ -267,19 +270,49 @@ TEST(VerdictsCli, SlenderBeamsSolveWithBothSolvers) {
   fs::remove_all(dir);
 }
 
-// compare.allow_unconverged: the Q2 cantilever exits 1 on its undetermined disc averages; the
-// scene's key lets them through (true, or by name) and the run exits 0, the values still
-// reported undetermined and not gated. A name that is not compared, or a value of another type,
-// is bad input (exit 2, one line).
-TEST(VerdictsCli, AllowUnconverged) {
+// Exit codes (issue 25). The Q2 cantilever, FEM only: its compared displacements and
+// resultants are certified (the cantilever is statically determinate: V and M are statics), so
+// the run exits 0, and whatever the study cannot certify is a stress value, listed in
+// results.json's `uncertified` as not required, never failing. Requiring one of them by name
+// (compare.require) in the same study (capped at its last level) makes the run exit 1 with one
+// line naming it. compare.allow_unconverged
+// is deprecated: it changes nothing (same exit code, same statuses) and says so in a warning;
+// its malformed forms and a bad compare.require name stay bad input (exit 2, one line).
+TEST(VerdictsCli, RequiredValuesDecideTheExitCode) {
   const std::string q2 = "--set fem.degree=2 --only fem ";
-  const BbmRun base = bbm_run(kCantilever, q2 + "--set compare.allow_unconverged=false");
-  EXPECT_EQ(base.code, 1) << base.err;
-  const BbmRun all = bbm_run(kCantilever, q2 + "--set compare.allow_unconverged=true");
-  EXPECT_EQ(all.code, 0) << all.err;
-  EXPECT_EQ(all.fem["metrics"]["sx_max_mpa"]["status"], base.fem["metrics"]["sx_max_mpa"]["status"]);
-  const BbmRun named = bbm_run(kCantilever, q2 + "--set 'compare.allow_unconverged=[\"uy_tip_mm\"]'");
-  EXPECT_EQ(named.code, 1) << "sx_max_mpa is not let through";
+  const BbmRun base = bbm_run(kCantilever, q2);
+  EXPECT_EQ(base.code, 0) << base.err;
+  for (const char* k : {"uy_max_mm", "uy_tip_mm", "uy_mid_mm", "v_quarter_kn", "m_mid_knm",
+                        "m_end_knm"}) {
+    const std::string st = base.fem["metrics"][k]["status"];
+    EXPECT_TRUE(st == "converged" || st == "exact") << k << " " << st;
+  }
+  ASSERT_TRUE(base.all["uncertified"].is_array());
+  ASSERT_FALSE(base.all["uncertified"].empty()) << "the clamped corners' stress extremes";
+  std::string stress;
+  for (const json& u : base.all["uncertified"]) {
+    const std::string k = u["metric"];
+    EXPECT_NE(k.find("_mpa"), std::string::npos) << k;
+    EXPECT_EQ(u["required"], false) << k;
+    EXPECT_FALSE(u["reason"].get<std::string>().empty()) << k;
+    EXPECT_NE(base.fem["metrics"][k]["status"], "converged") << k;
+    if (stress.empty() && k.find("_eq10_") == std::string::npos) stress = k;
+  }
+  ASSERT_FALSE(stress.empty());
+  // A required value is refined for past level 5; capped at the base run's last level
+  // (fem.refinements given), the study has no more evidence for it than the base run had.
+  const std::string cap = std::to_string(base.fem["levels"].back()["level"].get<int>());
+  const BbmRun req = bbm_run(kCantilever, q2 + "--set fem.refinements=" + cap +
+                                              " --set 'compare.require=[\"" + stress + "\"]'");
+  EXPECT_EQ(req.code, 1) << req.err;
+  EXPECT_NE(req.err.find("cantilever: " + stress + ": FEM value "), std::string::npos) << req.err;
+  EXPECT_NE(req.err.find("required (compare.require)"), std::string::npos) << req.err;
+
+  const BbmRun dep = bbm_run(kCantilever, q2 + "--set compare.allow_unconverged=true");
+  EXPECT_EQ(dep.code, base.code) << dep.err;
+  EXPECT_EQ(dep.fem["metrics"][stress]["status"], base.fem["metrics"][stress]["status"]);
+  EXPECT_NE(dep.err.find("compare.allow_unconverged: deprecated, and it does nothing"),
+            std::string::npos) << dep.err;
   const BbmRun bad = bbm_run(kCantilever, "--set compare.allow_unconverged=yes");
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("compare.allow_unconverged: expected true, false or an array of metric "
@@ -290,6 +323,16 @@ TEST(VerdictsCli, AllowUnconverged) {
   EXPECT_NE(unknown.err.find("compare.allow_unconverged: \"sy_min_mpa\" is not a compared metric"),
             std::string::npos) << unknown.err;
   EXPECT_EQ(std::count(unknown.err.begin(), unknown.err.end(), '\n'), 1) << unknown.err;
+  const BbmRun no_name = bbm_run(kCantilever, "--set 'compare.require=[\"uy_foo_mm\"]'");
+  EXPECT_EQ(no_name.code, 2);
+  EXPECT_NE(no_name.err.find("compare.require: unknown metric \"uy_foo_mm\""), std::string::npos)
+      << no_name.err;
+  const BbmRun not_compared = bbm_run(kCantilever, "--set 'compare.require=[\"sy_min_mpa\"]'");
+  EXPECT_EQ(not_compared.code, 2);
+  EXPECT_NE(not_compared.err.find("compare.require: \"sy_min_mpa\" is not a compared metric"),
+            std::string::npos) << not_compared.err;
+  EXPECT_EQ(std::count(not_compared.err.begin(), not_compared.err.end(), '\n'), 1)
+      << not_compared.err;
 }
 
 // A level whose solve fails ends the study at the level before it: the levels already solved
