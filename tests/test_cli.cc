@@ -360,7 +360,10 @@ TEST(Cli, FrameBudgetAndStaticFrames) {
   const Outcome ok = cli("run " + kCases + "/axial_mesh1.toml --set dem.solver=explicit "
                          "--set dem.lambda=1.0 --frame-every 1 --max-frames 5000 --only dem "
                          "--quiet --out " + dir.string());
-  EXPECT_EQ(ok.code, 0) << ok.err;
+  // Exit 1, not for the frames: the column's derived 1e-9 gate cannot be judged on the explicit
+  // run's wider error bar (Cli.GateOnABoundedValueStraddlingItsBandCannotBeJudged).
+  EXPECT_EQ(ok.code, 1) << ok.err;
+  EXPECT_NE(ok.err.find("cannot be judged"), std::string::npos) << ok.err;
   const Outcome st = cli("run " + kCases + "/fixed_beam.toml --frame-every 10 --only dem "
                          "--quiet --out " + dir.string());
   EXPECT_EQ(st.code, 0) << st.err;
@@ -476,10 +479,9 @@ TEST(Cli, VerifyFailsOnAnUnconvergedExplicitRun) {
   const auto at = text.find("lambda = 0.715");
   ASSERT_NE(at, std::string::npos);
   text.insert(at, "solver = \"explicit\"\nmax_steps = 50\n");
-  // The scene has a [compare] table already (TOML allows one): the key goes into it.
-  const auto cmp = text.find("[compare]\n");
-  ASSERT_NE(cmp, std::string::npos);
-  text.insert(cmp + 10, "run_fem = false\n");
+  // The scene has no [compare] table: one at the end (after the gates' array of tables).
+  ASSERT_EQ(text.find("[compare]\n"), std::string::npos);
+  text += "\n[compare]\nrun_fem = false\n";
   std::ofstream(dir / "cases" / "c.toml") << text;
   const Outcome r = cli("verify --quiet --cases " + (dir / "cases").string() + " --out " +
                         (dir / "out").string());
@@ -553,17 +555,21 @@ TEST(Cli, WarningsForFewRowsAndDeepBondsAreNotFailures) {
 // A gate on a value with an error bound: it passes only if the whole interval lies inside the
 // bounds and fails only if none of it does. The explicit column's d/d_a is converged within its
 // bound (about 1e-6 of the value), far wider than the derived gate's 1e-9 band around the exact
-// (10/11)/lambda: the gate is not decided, and says why.
-TEST(Cli, GateOnABoundedValueStraddlingItsBandIsNotDecided) {
+// (10/11)/lambda: the gate cannot be judged, says why, and the run exits 1 (issue 25: the scene
+// asked a question the run cannot answer), with one line naming the gate.
+TEST(Cli, GateOnABoundedValueStraddlingItsBandCannotBeJudged) {
   const fs::path dir = fresh_dir("bbm_straddle_");
   const Outcome r = cli("run " + kCases + "/axial_mesh1.toml --set dem.solver=explicit "
                         "--set dem.lambda=1.0 --only dem --quiet --out " + dir.string());
-  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("axial_mesh1: gate uy_top_mean_mm (analytic_ratio) cannot be judged"),
+            std::string::npos) << r.err;
   const auto j = nlohmann::json::parse(slurp(dir / "results.json"));
   const auto& g = j[0]["gates"][0];
   EXPECT_EQ(g["on"], "analytic_ratio");
   EXPECT_TRUE(g["pass"].is_null()) << g.dump();
   EXPECT_NE(g["note"].get<std::string>().find("straddles a bound"), std::string::npos) << g.dump();
+  EXPECT_EQ(g["judged"], false) << g.dump();
   EXPECT_EQ(j[0]["dem"]["verdicts"]["uy_top_mean_mm"]["status"], "converged");
   fs::remove_all(dir);
 }
