@@ -37,11 +37,16 @@
 //    and no estimate at all (the study goes on refining while it may).
 // 3b. Above the range (faster than the element allows once asymptotic: pre-asymptotic, issue
 //    25): the same bound at the slowest admissible order, when the evidence is a sequence and
-//    not one small change: the last three changes keep one sign and both of the last two
-//    orders are at least p_lo. A tail that keeps shrinking at least at rho^-p_lo per level is
-//    what the bound assumes, and a faster one only makes it more conservative. One fast change
-//    after a change of the other sign, or after a slow one, is a cancellation (two error parts
-//    of opposite sign passing each other) and stays undetermined. Tested as a bound against a
+//    not one small change: the last three changes keep one sign, both of the last two orders
+//    are at least p_lo, and the order rises by no more than the margin 0.3 (the scatter of
+//    observed orders from log factors and the next modes, as for the range). A tail that keeps
+//    shrinking at least at rho^-p_lo per level is what the bound assumes, and a faster one
+//    only makes it more conservative; two error parts of one sign make the order fall towards
+//    the slower one's. One fast change after a change of the other sign, after a slow one, or
+//    an order that jumps (d = b q2^k - a q1^k: a slow part of the other sign about to take
+//    over, the order growing without bound as the changes near their sign change; the propped
+//    cantilever's |tau_xy| window at orders 3.45 then 4.78 had an error 1.01 times the bound)
+//    is a cancellation and stays undetermined. Tested as a bound against a
 //    finer solve over every shipped scene and every probe (tests/test_honesty.cc).
 // 4. Converged when that bound is within tol max(|v|, 1e-3 scale); not_converged (with the
 //    bound in the reason) when it is not. The floor 1e-3 scale is the one below which compare/
@@ -332,14 +337,18 @@ ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
     const double d0 = n >= 4 ? m.rows[n - 3].change : NAN;
     const double e1 = n >= 4 ? m.rows[n - 2].order : NAN;
     const bool three_one_sign = n >= 4 && d0 != 0 && (d0 > 0) == (d2 > 0);
-    if (!(three_one_sign && e1 >= m.admissible[0])) {
+    if (!(three_one_sign && e1 >= m.admissible[0] && p <= e1 + kOrderMargin)) {
       undetermined("observed order " + num(p) + " above the admissible " + range + what +
                    (n < 4 ? ": one fast change is no sequence (four levels needed to bound it "
                             "at the slowest admissible order)"
                     : !three_one_sign ? ": the change before it had the other sign (a "
                                         "cancellation, not a sequence)"
-                                      : ": the change before it shrank at order " + num(e1) +
-                                            ", slower than admissible (a cancellation)"));
+                    : !(e1 >= m.admissible[0])
+                        ? ": the change before it shrank at order " + num(e1) +
+                              ", slower than admissible (a cancellation)"
+                        : ": the order jumps (" + num(e1) + " before it): the changes "
+                          "accelerate towards a sign change (a cancellation), not towards "
+                          "the asymptotic rate"));
       return m;
     }
   }

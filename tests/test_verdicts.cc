@@ -117,8 +117,9 @@ TEST(Verdicts, OrdersOutsideTheRangeAreUndeterminedNeverSingular) {
 // changes of one sign, both orders above p_lo, so the bound of the slowest admissible order,
 // |d| r / (1 - r) with r = 2^-1.26214, is given, and it holds: the true remaining error is the
 // geometric tail |d| q / (1 - q), q = 2^-3 (0.143 |d| against the bound's 0.716 |d|). The same
-// fast last change after a change of the other sign (a cancellation: 1, 0.9, 0.95, 0.9501) or
-// after a slow one (order 0.5 before it), or with only three levels, stays undetermined.
+// fast last change after a change of the other sign (a cancellation: 1, 0.9, 0.95, 0.9501),
+// after a slow one (order 0.5 before it), after an order that jumps, or with only three levels,
+// stays undetermined.
 TEST(Verdicts, FastMonotoneSequencesAreBoundedAtTheSlowestOrder) {
   std::vector<double> v;
   for (int k = 0; k < 5; ++k) v.push_back(1 + std::pow(2.0, -3.0 * k));
@@ -141,6 +142,12 @@ TEST(Verdicts, FastMonotoneSequencesAreBoundedAtTheSlowestOrder) {
   EXPECT_EQ(slow_first.verdict.status, Status::undetermined);
   EXPECT_NE(slow_first.verdict.reason.find("slower than admissible"), std::string::npos)
       << slow_first.verdict.reason;
+  // Orders 2 then 4 (changes 0.1, 0.025, 0.0015625): both above the range, but the order jumps
+  // by 2, more than the margin 0.3: the signature of a slow part of the other sign taking over.
+  const ConvergedMetric jump =
+      analyse_convergence(study_of({1.0, 1.1, 1.125, 1.1265625}, MetricKind::displacement));
+  EXPECT_EQ(jump.verdict.status, Status::undetermined);
+  EXPECT_NE(jump.verdict.reason.find("order jumps"), std::string::npos) << jump.verdict.reason;
   const ConvergedMetric three =
       analyse_convergence(study_of({v[0], v[1], v[2]}, MetricKind::displacement));
   EXPECT_EQ(three.verdict.status, Status::undetermined);
