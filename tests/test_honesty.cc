@@ -1,13 +1,17 @@
-// Estimate honesty (label slow, issue 10): over every shipped case, the two locking variants
-// of the fixed beam and its adaptive run, every compared FEM value that carries an estimate
-// (converged or exact, and the bound of a not_converged one) must lie within it of the truth. The truth is exact statics
-// where the scene is statically determinate (the cantilever's V and M at a cut: P and
-// P (L - x)) or symmetric (the fixed beam's V at a cut: q (L/2 - x)), and otherwise the same
-// question asked of a Q4 solve one uniform level finer than the study's finest (level 6 for
-// the adaptive run, whose cells at the corners are finer than that), whose own change from the
-// level below is printed beside it. The table is printed (it goes into the issue note).
+// Estimate honesty (label slow, issues 10 and 25): over every shipped case, every probe
+// (cases/probes/), the two locking variants of the fixed beam and its adaptive run, every
+// compared FEM value that carries an estimate (converged or exact, and the bound of a
+// not_converged one) must lie within it of the truth. The truth is exact statics where the
+// scene is statically determinate (the cantilever's V and M at a cut: P and P (L - x)) or
+// symmetric (the fixed beam's V at a cut: q (L/2 - x)), and otherwise the same question asked
+// of a Q4 solve one uniform level finer than the study's finest (level 6 for the adaptive run,
+// whose cells at the corners are finer than that), or at the finest level itself where one
+// finer would pass kMaxReferenceDofs (the plane-strain probes, whose study went to level 6);
+// the reference's own change from the level below is printed beside it. The table is printed
+// (it goes into the issue note), with the worst ratio of error to bound.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -29,17 +33,26 @@ struct Case {
 
 std::vector<Case> cases() {
   std::vector<Case> out;
-  for (const char* n : {"axial_mesh1", "axial_mesh2", "axial_mesh3", "cantilever", "fixed_beam",
-                        "fixed_beam_s050", "fixed_beam_s025"})
-    out.push_back({n, load_scene(std::string(BBM_SOURCE_DIR "/cases/") + n + ".toml")});
   const std::string fb = BBM_SOURCE_DIR "/cases/fixed_beam.toml";
+  // The fixed beam's variants first, beside it: they share its reference solve (cache below).
+  out.push_back({"fixed_beam", load_scene(fb)});
+  // The locking variants at the study they are about, capped at level 5 (without the cap the
+  // study would go on for their deflections to level 8, whose Q4 reference is 12 M DOFs).
   out.push_back({"fixed_beam Q1 (shear locking)",
-                 load_scene(fb, {parse_override("fem.degree=1")})});
-  out.push_back({"fixed_beam Q1 plane strain nu 0.499 (volumetric locking)",
                  load_scene(fb, {parse_override("fem.degree=1"),
+                                 parse_override("fem.refinements=5")})});
+  out.push_back({"fixed_beam adaptive", load_scene(fb, {parse_override("fem.adaptive=true")})});
+  out.push_back({"fixed_beam Q1 plane strain nu 0.499 (volumetric locking)",
+                 load_scene(fb, {parse_override("fem.degree=1"), parse_override("fem.refinements=5"),
                                  parse_override("fem.plane=\"strain\""),
                                  parse_override("material.poisson=0.499")})});
-  out.push_back({"fixed_beam adaptive", load_scene(fb, {parse_override("fem.adaptive=true")})});
+  for (const char* n : {"axial_mesh1", "axial_mesh2", "axial_mesh3", "cantilever",
+                        "fixed_beam_s050", "fixed_beam_s025", "simply_supported",
+                        "three_point_bending", "probes/propped_cantilever",
+                        "probes/deep_cantilever", "probes/fixed_beam_plane_strain_nu030",
+                        "probes/fixed_beam_plane_strain_nu045", "probes/steel_beam_mm",
+                        "probes/beam_on_bearings_point_load"})
+    out.push_back({n, load_scene(std::string(BBM_SOURCE_DIR "/cases/") + n + ".toml")});
   return out;
 }
 
@@ -53,13 +66,20 @@ std::map<std::string, Reference>& cache() {
   return c;
 }
 
+// A Q4 level above this is not solved (1.4 M DOFs is about 5.5 GiB with CHOLMOD): the
+// reference is then the finest level's own Q4 solve.
+constexpr double kMaxReferenceDofs = 1.4e6;
+
 const Reference& reference(const Scene& s, int level) {
+  // What the FEM solve depends on: the scene file (bearings, patches) and the overrides.
   std::ostringstream key;
-  key << s.geometry.width << "x" << s.geometry.height << " E" << s.material.young << " nu"
-      << s.material.poisson << (s.fem.plane_strain ? " strain" : " stress") << " L" << level
-      << " sup";
+  key << s.file << " " << s.geometry.width << "x" << s.geometry.height << " E"
+      << s.material.young << " nu" << s.material.poisson
+      << (s.fem.plane_strain ? " strain" : " stress") << " L" << level << " sup";
   for (Edge e : kAllEdges) key << static_cast<int>(s.support(e));
   for (Edge e : kAllEdges) key << " " << s.load(e).line_load.x << "," << s.load(e).line_load.y;
+  // One reference held at a time: the solves are large (the probes' take 5 GiB).
+  if (!cache().count(key.str())) cache().clear();
   Reference& r = cache()[key.str()];
   if (!r.fine) {
     fem::SolveOptions o;
@@ -89,6 +109,7 @@ TEST(Honesty, EveryEstimateBoundsTheTrueError) {
   std::printf("\n| case | metric | FEM verdict | FEM value | estimate (bound) | truth | how | "
               "\\|error\\| | estimate >= error |\n|---|---|---|---|---|---|---|---|---|\n");
   int rows = 0, undetermined = 0;
+  double worst = 0;  // the largest error / bound of the rows
   std::string without;
   for (const Case& cs : cases()) {
     const Scene& s = cs.scene;
@@ -96,7 +117,13 @@ TEST(Honesty, EveryEstimateBoundsTheTrueError) {
     const compare::CaseComparison c = compare::compare_case(s, s.dem.lambda(), o);
     int finest = 0;
     for (const auto& l : c.fem.levels) finest = std::max(finest, l.level);
-    const int ref_level = s.fem.adaptive ? 6 : finest + 1;
+    int ref_level = s.fem.adaptive ? 6 : finest + 1;
+    if (FemSettings::dofs_at(s.geometry, 4, ref_level) > kMaxReferenceDofs) ref_level = finest;
+    if (FemSettings::dofs_at(s.geometry, 4, ref_level) > kMaxReferenceDofs) {
+      ADD_FAILURE() << cs.label << ": no Q4 reference at level " << ref_level << " within "
+                    << kMaxReferenceDofs << " DOFs: nothing to test its estimates against";
+      continue;
+    }
     const fem::MetricFn ask = compare::fem_questions(s, c.dem.model);
     const Reference* ref = nullptr;
     std::map<std::string, double> fine, coarse;
@@ -140,9 +167,11 @@ TEST(Honesty, EveryEstimateBoundsTheTrueError) {
                   k.c_str(), status_name(m.verdict.status), m.value, est, truth, how.c_str(), err,
                   est >= err ? "yes" : "**NO**");
       EXPECT_GE(est, err) << cs.label << " " << k << ": " << m.verdict.reason;
+      if (est > 0) worst = std::max(worst, err / est);
       ++rows;
     }
   }
+  std::printf("\nworst |error| / bound over the rows: %.3g\n", worst);
   std::printf("\n%d rows with an estimate or bound; %d compared values without one "
               "(undetermined: no +- to test):\n\n| case | metric | FEM verdict | FEM value | "
               "truth | relative error |\n|---|---|---|---|---|---|\n%s",
