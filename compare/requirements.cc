@@ -142,7 +142,7 @@ std::string uncertified_md(const CaseComparison& c) {
   if (list.empty()) return "";
   std::ostringstream md;
   md << "Compared FEM values the study could not certify (the run fails only on the required "
-        "ones):\n\n| metric | status | | reason |\n|---|---|---|---|\n";
+        "ones):\n\n| metric | status | required? | reason |\n|---|---|---|---|\n";
   for (const Uncertified& u : list)
     md << "| " << u.metric << " | " << status_name(u.verdict.status) << " | "
        << (u.required ? "**" + u.why + ": fails the run**" : u.why) << " | " << u.verdict.reason
