@@ -1,5 +1,9 @@
 // The convergence study: solve level after level until the metrics that decide it are exact,
-// converged within the scene's tolerance or singular (convergence.cc); no deal.II here.
+// converged within the scene's tolerance or singular (convergence.cc); no deal.II here. Up to
+// fem.refinements it waits for all of them; past it (when the scene leaves fem.refinements at
+// its default) for the required ones only (SolveOptions::required), since a stress at a
+// clamped corner may never settle under uniform refinement and must not spend the budget that
+// a deflection needs; the DOF budget (fem.max_dofs, max_memory_mib) stops it in any case.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
