@@ -1,99 +1,67 @@
-// The DEM on the probe scenes (issue 26): every cases/probes/*.toml (scenes a user would write:
-// issue 25 owns the folder; skipped while it does not exist) with each packing under `section`
-// at 10 rows across the depth (dem.spacing = H / 10).
-//  - The deflection within the 2 % goal of DEM/FEM, where the calibration holds without a
-//    warning and the FEM bounds its value (a gateable ratio; else printed, not judged); where it cannot (a packing that cannot reach the plane-strain nu'), the refusal
-//    (exit-2 InputError on dem.calibration, naming the range) or the warning must be there
-//    instead (dem/README.md, "Plane strain").
-//  - Every section resultant the scene's statics fixes (cases/cut_statics.h: one side free of
-//    supports, or a beam on two bearings) equals it to round-off (1e-9 of the load scale: the
-//    direct solve's backward error is 1e-16), and its verdict is exact.
+// The probes (label accuracy, issue 25): cases/probes/ holds scenes a user would write. That
+// each exits 0 with its displacements and resultants certified is ctest `verify_probes`; here,
+// that units do not change a verdict: the steel beam of steel_beam_mm.toml, written in mm and N,
+// and the same beam in SI (every length / 1000, E and the line load in Pa and N/m) give the same
+// status to every FEM and DEM value and the same DEM/FEM ratios, to round-off.
 #include <gtest/gtest.h>
 
-#include <algorithm>
-#include <cstdlib>
 #include <cmath>
-#include <filesystem>
-#include <iostream>
-#include <string>
-#include <vector>
+#include <limits>
 
-#include "cases/cut_statics.h"
-#include "cases/errors.h"
-#include "cases/scene.h"
 #include "compare/compare.h"
-#include "compare/transfer.h"
-#include "dem/diagnostics.h"
-#include "dem/policy.h"
-#include "dem/section.h"
-#include "test_util.h"
+#include "compare/requirements.h"
 
-namespace bbm {
+using namespace bbm;
+
 namespace {
 
-namespace fs = std::filesystem;
+const std::string kSteelMm = BBM_SOURCE_DIR "/cases/probes/steel_beam_mm.toml";
 
-std::vector<std::string> probe_files() {
-  std::vector<std::string> out;
-  // BBM_PROBES_DIR: another folder of probes (a scratch set, before cases/probes/ exists).
-  const char* env = std::getenv("BBM_PROBES_DIR");
-  const fs::path dir = env ? fs::path(env) : fs::path(BBM_SOURCE_DIR) / "cases" / "probes";
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) return out;
-  for (const auto& e : fs::directory_iterator(dir))
-    if (e.path().extension() == ".toml") out.push_back(e.path().string());
-  std::sort(out.begin(), out.end());
-  return out;
-}
-
-TEST(Probes, EveryProbeOnEveryPackingUnderSection) {
-  const std::vector<std::string> files = probe_files();
-  if (files.empty()) GTEST_SKIP() << "no cases/probes/*.toml in this tree";
-  compare::CompareOptions o;
-  o.fem_cache_dir = test::fresh_dir("probes_fem").string();
-  const std::string cal = test::fresh_dir("probes_cal").string();
-  for (const std::string& f : files)
-    for (const char* pk : {"square", "square_centered", "hexagonal"}) {
-      const Scene base = load_scene(f);
-      const double spacing = base.geometry.height / 10.0;
-      Scene s = load_scene(f, {parse_override("dem.packing=\"" + std::string(pk) + "\""),
-                               parse_override("dem.calibration=\"section\""),
-                               parse_override("dem.spacing=" + std::to_string(spacing))});
-      const std::string where = fs::path(f).filename().string() + " " + pk;
-      try {
-        dem::resolve_calibration(s, cal);
-      } catch (const InputError& e) {  // the packing cannot reach the plane's nu'
-        EXPECT_EQ(e.key(), "dem.calibration") << where << ": " << e.what();
-        EXPECT_NE(std::string(e.what()).find("(-3/7, 1/3)"), std::string::npos) << e.what();
-        continue;
-      }
-      const compare::CaseComparison c = compare::compare_case(s, s.dem.lambda(), o);
-      const std::string k = compare::deflection_metric(s);
-      ASSERT_TRUE(c.ratios.count(k)) << where << ": no " << k;
-      const Verdict& rv = c.ratio_verdicts.at(k);
-      if (!rv.gateable())  // a FEM that cannot bound its value (a point support's log
-        // singularity): no gate judges it, and neither does this test; it says so
-        std::cout << "[ probes ] " << where << ": " << k << " = " << c.ratios.at(k)
-                  << " not judged (" << status_name(rv.status) << ": " << rv.reason << ")\n";
-      else if (dem::plane_warnings(s).empty())
-        EXPECT_NEAR(c.ratios.at(k), 1.0, 0.02) << where;
-      else  // said, not silent: the warning is among the case's
-        EXPECT_NE(std::find(c.warnings.begin(), c.warnings.end(), dem::plane_warnings(s)[0]),
-                  c.warnings.end()) << where;
-      for (const char* r : {"v_quarter_kn", "m_mid_knm", "m_end_knm"}) {
-        const auto v = c.dem_verdicts.find(r);
-        if (v == c.dem_verdicts.end()) continue;
-        // Determinate cuts say so in their reason (compare/resultants.cc); they must equal
-        // statics, i.e. keep the direct solve's exact verdict.
-        if (v->second.reason.find("statics") == std::string::npos ||
-            v->second.reason.find("indeterminate") != std::string::npos)
-          continue;
-        EXPECT_EQ(v->second.status, Status::exact) << where << " " << r << ": " << v->second.reason;
-        EXPECT_NE(v->second.reason.find("equals the scene's statics"), std::string::npos)
-            << where << " " << r << ": " << v->second.reason;
-      }
-    }
+// The relative round-off of a case's values: the FEM's cond(K) eps at its finest level (the
+// study's own floor, fem_reference/convergence.cc) plus the DEM's relative round-off of value k.
+double round_off(const compare::CaseComparison& c, const std::string& k) {
+  double cond = 1.0;
+  for (const auto& l : c.fem.levels) cond = std::max(cond, l.condition_estimate);
+  double r = cond * std::numeric_limits<double>::epsilon();
+  const auto d = c.dem_verdicts.find(k);
+  if (d != c.dem_verdicts.end() && std::isfinite(d->second.error_estimate) &&
+      c.dem_metrics.count(k) && c.dem_metrics.at(k) != 0.0)
+    r += std::abs(d->second.error_estimate / c.dem_metrics.at(k));
+  return r;
 }
 
 }  // namespace
-}  // namespace bbm
+
+TEST(Probes, UnitsDoNotChangeAVerdict) {
+  const Scene mm = load_scene(kSteelMm);
+  // 1 mm = 1e-3 m, 1 N/mm^2 = 1e6 Pa, 1 N/mm = 1e3 N/m, 1 t/mm^3 = 1e12 kg/m^3.
+  const Scene si = load_scene(kSteelMm, {parse_override("geometry.width=1.0"),
+                                         parse_override("geometry.height=0.1"),
+                                         parse_override("geometry.thickness=0.01"),
+                                         parse_override("material.young=210e9"),
+                                         parse_override("material.density=7850.0"),
+                                         parse_override("loads.top.line_load=[0.0, -50e3]"),
+                                         parse_override("dem.spacing=0.01")});
+  const compare::CompareOptions o;
+  const compare::CaseComparison a = compare::compare_case(mm, mm.dem.lambda(), o);
+  const compare::CaseComparison b = compare::compare_case(si, si.dem.lambda(), o);
+  ASSERT_EQ(a.fem.levels.size(), b.fem.levels.size());
+  ASSERT_EQ(a.fem_verdicts.size(), b.fem_verdicts.size());
+  for (const auto& [k, v] : a.fem_verdicts) {
+    ASSERT_TRUE(b.fem_verdicts.count(k)) << k;
+    EXPECT_EQ(status_name(v.status), std::string(status_name(b.fem_verdicts.at(k).status))) << k;
+  }
+  for (const auto& [k, v] : a.dem_verdicts)
+    EXPECT_EQ(status_name(v.status), std::string(status_name(b.dem_verdicts.at(k).status))) << k;
+  ASSERT_EQ(a.ratios.size(), b.ratios.size());
+  ASSERT_FALSE(a.ratios.empty());
+  for (const auto& [k, r] : a.ratios) {
+    ASSERT_TRUE(b.ratios.count(k)) << k;
+    // Both scenes' inputs differ by rounding in the last bit (0.01 m against 10 mm): the values
+    // move by round-off amplified by cond(K), 10 times each side's estimate of it.
+    const double tol = 10 * (round_off(a, k) + round_off(b, k));
+    EXPECT_NEAR(r, b.ratios.at(k), tol * std::abs(r)) << k;
+  }
+  EXPECT_EQ(compare::required_failures(a).size(), compare::required_failures(b).size());
+  EXPECT_TRUE(compare::required_failures(a).empty());
+}
