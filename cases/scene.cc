@@ -479,7 +479,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
      // stops before a level that would not fit (as for fem.max_dofs), but its first must fit.
     const double budget = static_cast<double>(s.max_memory_mib);
     const double particles = estimated_particles(s);
-    const double dem_mib = MemoryModel::dem_mib(particles);
+    const double dem_mib =
+        MemoryModel::dem_mib(particles, s.dem.solver == DemSolver::explicit_dynamics);
     if (dem_mib > budget)
       ctx.fail("max_memory_mib", "the DEM would need about " + fmt(dem_mib) + " MiB (about " +
                                      fmt(particles) + " particles), more than the budget " +

@@ -266,16 +266,20 @@ struct Scene {
 // measured peak. The DEM and the FEM run one after the other, so a run needs the larger. The DEM
 // runs before the FEM stack is loaded (fem_reference/stack.h: bbm maps deal.II, Trilinos, PETSc
 // and MPI only for a FEM solve), so its process base is the DEM-only executable's (13 MiB
-// measured, 64 allowed); the FEM's includes those libraries (about 160 MiB).
+// measured, 64 allowed); the FEM's includes those libraries (about 160 MiB). An explicit run
+// holds neither K nor a factor since its lowest frequency is found without one (issue 27,
+// dem/omega_min.h): 2.3 KiB per particle measured at 77k particles (190.8 MiB), 3 allowed.
 struct MemoryModel {
   static constexpr double base_mib = 256.0;
   static constexpr double dem_base_mib = 64.0;
   static constexpr double per_particle_kib = 5.0;
+  static constexpr double explicit_per_particle_kib = 3.0;
   static double per_dof_kib(int degree, const std::string& solver) {
     return (1.5 + 0.6 * degree) * (solver == "umfpack" ? 2.0 : 1.0);
   }
-  static double dem_mib(double particles) {
-    return dem_base_mib + per_particle_kib * particles / 1024.0;
+  static double dem_mib(double particles, bool explicit_solver = false) {
+    return dem_base_mib +
+           (explicit_solver ? explicit_per_particle_kib : per_particle_kib) * particles / 1024.0;
   }
   static double fem_mib(const FemSettings& f, double dofs) {
     return base_mib + per_dof_kib(f.degree, f.solver) * dofs / 1024.0;

@@ -156,7 +156,9 @@ void print_case(const CaseComparison& c, std::ostream& out) {
         << " s, dt_crit = " << sci(e.dt_crit, 3) << " s (dt/dt_crit " << fixed(e.dt / e.dt_crit, 3)
         << "), alpha = " << sci(e.damping.alpha, 3) << " 1/s, beta = " << sci(e.damping.beta, 3)
         << " s, residual " << sci(e.stats.residual, 2) << ", " << fixed(e.stats.wall_s * 1e3, 1)
-        << " ms + " << fixed(e.spectrum.wall_s * 1e3, 1) << " ms spectrum\n";
+        << " ms + " << fixed(e.setup_s * 1e3, 1) << " ms set-up ("
+        << fixed(e.spectrum.wall_s * 1e3, 1) << " ms spectrum, omega_min by "
+        << e.spectrum.omega_min_method << ")\n";
   }
   if (c.dem.failed()) out << "  DEM RUN FAILED: " << c.dem.failure << "\n";
   out << table3_text(c);

@@ -149,9 +149,15 @@ nlohmann::json dem_result_json(const Scene& s, double lambda, const dem::DemRun&
         {"omega_min", e.spectrum.omega_min},
         {"omega_max", e.spectrum.omega_max},
         {"omega_max_method", e.spectrum.omega_max_method},
+        {"omega_min_method", e.spectrum.omega_min_method},
+        {"omega_min_upper", e.spectrum.omega_min_upper},
+        {"omega_min_error", e.spectrum.omega_min_error},
+        {"omega_min_iterations", e.spectrum.omega_min_iterations},
+        {"omega_min_wall_s", e.spectrum.omega_min_s},
         {"alpha", e.damping.alpha},
         {"beta", e.damping.beta},
         {"spectrum_wall_s", e.spectrum.wall_s},
+        {"setup_wall_s", e.setup_s},
         {"integrate_wall_s", e.stats.wall_s},
         {"residual_history", hist}};
   }

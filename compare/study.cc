@@ -250,7 +250,8 @@ std::vector<SceneStudy> run_study(const StudyOptions& o, std::ostream* progress)
           const CaseComparison c = compare_case(s, lambda, co);
           p.particles = c.dem.result.particles;
           p.bonds = c.dem.result.bond_count;
-          p.model_mib = MemoryModel::dem_mib(static_cast<double>(p.particles));
+          p.model_mib = MemoryModel::dem_mib(static_cast<double>(p.particles),
+                                             s.dem.solver == DemSolver::explicit_dynamics);
           if (c.dem.failed()) {
             p.status = "failed";
             p.note = c.dem.failure;

@@ -154,19 +154,30 @@ ExplicitSystem explicit_system(const Model& m, const BondKernel& kernel, int thr
 // Extreme natural frequencies of the supported model (free DOFs). omega_max: a proven upper
 // bound, sqrt of min over d of max_i (|A| d)_i / d_i (Collatz-Wielandt; d = 1 is Gershgorin's
 // row sum, then power-iteration steps on |A|) for A = M^-1/2 K M^-1/2, so dt below 2 / omega_max
-// is stable for every mode (dem/README.md, "Time step"). omega_min: Lanczos (Spectra) on the
-// inverse operator (shift-invert at 0, with CHOLMOD's supernodal factor of K).
+// is stable for every mode (dem/README.md, "Time step"). omega_min (dem/README.md, "omega_min
+// without a factorisation"): by default LOBPCG with a two-level preconditioner (dem/omega_min.h),
+// omega_min the lower end of its estimate and omega_min_upper its Rayleigh quotient (a proven
+// upper bound); `factorisation`: Lanczos on the inverse operator (shift-invert at 0, with
+// CHOLMOD's supernodal factor of K) to 1e-6, the exact path the tests compare with, and the
+// fallback when the two-level iteration does not converge within its budget.
+enum class OmegaMinMethod { two_level, factorisation };
 struct Spectrum {
   double omega_min = 0.0, omega_max = 0.0;
   std::string omega_max_method;
-  double wall_s = 0.0, omega_max_s = 0.0;
+  std::string omega_min_method;   // "lobpcg two-level" or "shift-invert lanczos (cholmod)"
+  double omega_min_upper = 0.0;   // a proven upper bound of omega_min (the Rayleigh quotient)
+  double omega_min_error = 0.0;   // (omega_min_upper - omega_min) / omega_min: the estimate's width
+  int omega_min_iterations = 0;   // LOBPCG iterations (two-level) or 0
+  double wall_s = 0.0, omega_max_s = 0.0, omega_min_s = 0.0;
 };
 Spectrum estimate_spectrum(const Model& m);
 // The omega_max bound above for K (lower triangle over the free DOFs) and M^-1/2 per free DOF,
 // with `iterations` power steps after Gershgorin's row sum.
 double omega_max_bound(const Eigen::SparseMatrix<double>& K_lower,
                        const Eigen::VectorXd& inv_sqrt_m, int iterations);
-Spectrum estimate_spectrum(const Model& m, const BondKernel& kernel);  // reuse a built kernel
+// Reuse a built kernel; `threads` for its products (bitwise the same result on any count).
+Spectrum estimate_spectrum(const Model& m, const BondKernel& kernel,
+                           OmegaMinMethod method = OmegaMinMethod::two_level, int threads = 1);
 // omega_max itself (Lanczos to 1e-10 relative: a Ritz value, from below, not a bound): where
 // the true spectrum is the prediction, as for the stability boundary of the failure study
 // (compare/failure_stability.cc); the solver's steps use the bound.
@@ -191,6 +202,7 @@ struct ExplicitRun {
   Integrator scheme = Integrator::central_difference;
   double dt = 0.0, dt_crit = 0.0;
   double optimal_steps = 0.0;     // ln(tol) / ln(rho) of the heavy-ball optimum (not a limit)
+  double setup_s = 0.0;  // wall seconds before the first step: model, kernel, spectrum, options
   double predicted_radius = 0.0;  // > 1: the chosen dt and damping have a growing mode
   // Error bound of the final displacement against the static solution u* of the same model
   // (dem/README.md): |u - u*|_M <= |M^-1/2 r| / omega_min^2, and per DOF
@@ -220,8 +232,10 @@ Damping scene_damping(const Scene& scene, Integrator s, const Spectrum& sp);
 // dt_factor * dt_crit), and integrate from rest; the run's outcome is in stats (no throw for an
 // unconverged or unstable run). `tune` may adjust the options (callbacks, frames) before the run; it gets
 // the model, which lives in the returned ExplicitRun.
+// `omega_min`: how the spectrum finds the lowest frequency (the factorisation only for tests).
 ExplicitRun run_explicit(
     const Scene& scene, double lambda, Integrator scheme, int threads = 1,
-    const std::function<void(ExplicitOptions&, const Model&)>& tune = nullptr);
+    const std::function<void(ExplicitOptions&, const Model&)>& tune = nullptr,
+    OmegaMinMethod omega_min = OmegaMinMethod::two_level);
 
 }  // namespace bbm::dem

@@ -23,7 +23,7 @@ bbm_add_test(test_unit unit
   test_spectrum.cc test_fem_stack.cc test_force_bounds.cc)
 bbm_add_test(test_robust robust test_robust.cc)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
-  test_verdicts_cli.cc test_transfer.cc test_failure.cc)
+  test_verdicts_cli.cc test_transfer.cc test_failure.cc test_omega_min.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
 # allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
 # (Makefile, test-sanitize). It takes seconds, and make test runs it.

@@ -238,8 +238,10 @@ TEST(Robust, MemoryModelBoundsTheMeasuredPeak) {
       for (const auto& s : r.sets) o.push_back(bbm::parse_override(s));
       return o;
     }());
-    const double model = r.fem ? bbm::MemoryModel::fem_mib(sc.fem, j["fem"]["dofs"].get<double>())
-                               : bbm::MemoryModel::dem_mib(j["dem"]["particles"].get<double>());
+    const bool explicit_run = sc.dem.solver == bbm::DemSolver::explicit_dynamics;
+    const double model =
+        r.fem ? bbm::MemoryModel::fem_mib(sc.fem, j["fem"]["dofs"].get<double>())
+              : bbm::MemoryModel::dem_mib(j["dem"]["particles"].get<double>(), explicit_run);
     EXPECT_LE(p.mib, model) << r.what;
     EXPECT_GE(p.mib, 0.5 * model) << r.what;
     std::printf("  %-28s measured %7.1f MiB, model %7.1f MiB\n", r.what, p.mib, model);

@@ -32,19 +32,50 @@ Scene small_beam(Packing p, double spacing) {
 // omega_max >= the largest natural frequency (a proven bound: Collatz-Wielandt on |A|, which
 // dominates every eigenvalue of A; the 1e-12 allows for the round-off of the two computations,
 // each ~1e-15 relative over row sums of a few dozen terms). It is never looser than Gershgorin's
-// row sum (d = 1 is the first iterate of the minimum). omega_min is Lanczos on K^-1 converged to
-// 1e-6 in the eigenvalue 1/omega^2, so 1e-6 relative in omega with a factor 2 to spare.
+// row sum (d = 1 is the first iterate of the minimum). omega_min on the factorisation path is
+// Lanczos on K^-1 converged to 1e-6 in the eigenvalue 1/omega^2, so 1e-6 relative in omega with
+// a factor 2 to spare.
 TEST(Spectrum, BoundsBracketADenseEigensolve) {
   for (Packing p : {Packing::square, Packing::square_centered, Packing::hexagonal}) {
     const Model m = build_model(small_beam(p, 0.1), 0.715);
     const Dense d = dense_spectrum(m);
-    const Spectrum sp = estimate_spectrum(m);
+    const Spectrum sp = estimate_spectrum(m, BondKernel::build(m), OmegaMinMethod::factorisation);
     EXPECT_GE(sp.omega_max, d.omega_max * (1 - 1e-12)) << packing_name(p);
     EXPECT_LE(sp.omega_max, omega_max_bound(d.K_lower, d.inv_sqrt_m, 0) * (1 + 1e-12))
         << packing_name(p);
     EXPECT_NEAR(sp.omega_min, d.omega_min, 2e-6 * d.omega_min) << packing_name(p);
     EXPECT_EQ(sp.omega_max_method, "collatz-wielandt bound");
   }
+}
+
+// The default omega_min (LOBPCG, two-level preconditioner; dem/omega_min.h) brackets the dense
+// eigensolve's: omega_min_upper is a Rayleigh quotient (>= the lowest eigenvalue by
+// Courant-Fischer, 1e-12 for round-off), omega_min the estimate's lower end (the property under
+// test), and the bracket is at most what the spectrum asks for (stop at an estimated error of
+// 1e-5 in omega^2, lower end ten such errors below: (upper - lower) / lower <= 5e-5 to first
+// order; 1.01 for the second order). Scenes: the three packings, and the hexagonal one with the
+// section policy's wall anchors (anchored and held DOFs in the coarse space), at two sizes.
+// The bond-by-bond omega_max bound is the assembled one (the same matrix |A|), to round-off.
+TEST(Spectrum, TwoLevelOmegaMinBracketsTheDenseEigensolve) {
+  for (Packing p : {Packing::square, Packing::square_centered, Packing::hexagonal})
+    for (double spacing : {0.1, 0.05})
+      for (bool anchors : {false, true}) {
+        if (anchors && p != Packing::hexagonal) continue;
+        Scene sc = small_beam(p, spacing);
+        sc.dem.wall_anchors = anchors;
+        const Model m = build_model(sc, 0.715);
+        const Dense d = dense_spectrum(m);
+        const Spectrum sp = estimate_spectrum(m);
+        const std::string what = std::string(packing_name(p)) + " " + std::to_string(spacing) +
+                                 (anchors ? " anchored" : "");
+        EXPECT_EQ(sp.omega_min_method, "lobpcg two-level") << what;
+        EXPECT_LE(sp.omega_min, d.omega_min * (1 + 1e-12)) << what;
+        EXPECT_GE(sp.omega_min_upper, d.omega_min * (1 - 1e-12)) << what;
+        EXPECT_LE(sp.omega_min_error, 1.01 * 5e-5) << what;
+        EXPECT_NEAR(sp.omega_max, omega_max_bound(d.K_lower, d.inv_sqrt_m, 30),
+                    1e-12 * sp.omega_max)
+            << what;
+      }
 }
 
 // Gershgorin's row sum is a bound too (iterations = 0), and the bound never rises with more
