@@ -11,6 +11,7 @@
 #include "compare/paths.h"
 #include "compare/study.h"
 #include "dem/alloc_tuning.h"
+#include "dem/thread_tuning.h"
 #include "fem_reference/stack.h"
 
 int main(int argc, char** argv) {
@@ -167,7 +168,15 @@ int main(int argc, char** argv) {
       return false;
     }
   };
-  if (wants_huge_pages()) request_huge_pages(argv);  // may re-execute this program once
+  // Threads beyond the processors this process may use only wait; and a waiting thread must
+  // not spin on a core another process needs (dem/thread_tuning.h): OMP_WAIT_POLICY=passive,
+  // which libgomp reads before main, hence the same single re-execution.
+  run.threads = usable_threads(run.threads);
+  ver.threads = usable_threads(ver.threads);
+  const int threads = *run_cmd ? run.threads : *ver_cmd ? ver.threads : 1;
+  bool reexec = threads > 1 && add_passive_wait_policy();
+  if (wants_huge_pages()) reexec = add_huge_pages_tunable() || reexec;
+  if (reexec) reexec_self(argv);  // once: what it added is in the environment now
   try {
     if (*run_cmd) {
       run.sets = parse_sets();

@@ -68,25 +68,33 @@ inline bool kernel_offers_huge_pages() {
   return line.find("[never]") == std::string::npos;
 }
 
-// Re-executes this program (same arguments, same environment plus the tunable) when the tunable
-// is not set and the kernel offers huge pages; returns only when it does not (no THP, the user
-// set hugetlb themselves, BBM_NO_HUGE_PAGES=1, under AddressSanitizer, whose allocator is not
-// glibc's, or the exec failed: then the process runs on as it is). Call first in main, before
-// any thread or library starts.
-inline void request_huge_pages(char** argv) {
+// Adds the tunable to this process's environment when the kernel offers huge pages and the user
+// did not decide (no THP, the user set hugetlb themselves, BBM_NO_HUGE_PAGES=1, under
+// AddressSanitizer, whose allocator is not glibc's: nothing added); true when it added it, and
+// the program must then re-execute itself (reexec_self) for glibc to read it.
+inline bool add_huge_pages_tunable() {
 #if defined(__SANITIZE_ADDRESS__)
-  (void)argv;
-  return;
+  return false;
 #else
   const char* off = std::getenv("BBM_NO_HUGE_PAGES");
-  if (off && std::strcmp(off, "0") != 0) return;
+  if (off && std::strcmp(off, "0") != 0) return false;
   const std::string t = tunables_with_huge_pages(std::getenv("GLIBC_TUNABLES"));
-  if (t.empty() || !kernel_offers_huge_pages()) return;
-  if (::setenv("GLIBC_TUNABLES", t.c_str(), 1) != 0) return;
-  ::execv("/proc/self/exe", argv);
-  // Not replaced: mark the attempt so that nothing tries again, and run on.
-  ::setenv("BBM_NO_HUGE_PAGES", "1", 1);
+  if (t.empty() || !kernel_offers_huge_pages()) return false;
+  return ::setenv("GLIBC_TUNABLES", t.c_str(), 1) == 0;
 #endif
+}
+
+// Re-executes this program (same arguments, the environment as it now is); returns only when
+// the exec failed: then it marks the attempt so that nothing tries again, and the process runs
+// on as it is. Call first in main, before any thread or library starts.
+inline void reexec_self(char** argv) {
+  ::execv("/proc/self/exe", argv);
+  ::setenv("BBM_NO_HUGE_PAGES", "1", 1);
+}
+
+// Re-executes this program with the tunable added when add_huge_pages_tunable adds it.
+inline void request_huge_pages(char** argv) {
+  if (add_huge_pages_tunable()) reexec_self(argv);
 }
 
 }  // namespace bbm

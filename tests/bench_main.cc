@@ -5,9 +5,12 @@
 #include <benchmark/benchmark.h>
 
 #include "dem/alloc_tuning.h"
+#include "dem/thread_tuning.h"
 
 int main(int argc, char** argv) {
-  bbm::request_huge_pages(argv);
+  // The two-thread benchmarks wait as bbm's threads do (dem/thread_tuning.h).
+  const bool passive = bbm::add_passive_wait_policy();
+  if (bbm::add_huge_pages_tunable() || passive) bbm::reexec_self(argv);
   bbm::tune_allocator_for_repeated_solves();
   benchmark::Initialize(&argc, argv);
   benchmark::RunSpecifiedBenchmarks();
