@@ -28,7 +28,7 @@ bbm_add_test(test_safety robust test_safety.cc test_safety_cache.cc test_safety_
 target_link_libraries(test_safety PRIVATE ZLIB::ZLIB)
 bbm_add_test(test_accuracy accuracy test_tables.cc test_explicit_accuracy.cc test_fem_accuracy.cc
   test_verdicts_cli.cc test_transfer.cc test_failure.cc test_plane_strain.cc test_probes.cc
-  test_probes_dem.cc)
+  test_probes_dem.cc test_omega_min.cc)
 # test_static_amg.cc is here, not in unit: the AMG solve's library starts Open MPI, whose
 # allocations outlive MPI_Finalize, and the sanitizer stage checks leaks in all but this binary
 # (Makefile, test-sanitize). It takes seconds, and make test runs it.
