@@ -51,10 +51,10 @@ nlohmann::json numbers(nlohmann::json j) {
 FemRun fem_run(const fs::path& out, const std::string& cache) {
   const fs::path err = out.string() + ".err";
   const std::string cmd = std::string(BBM_CLI) + " run " BBM_SOURCE_DIR
-                          "/cases/fixed_beam_s050.toml --only fem --quiet --set "
+                          "/cases/fixed_beam_s050.toml --only fem --set "
                           "fem.refinements=2 --out " + out.string() +
-                          (cache.empty() ? " --no-fem-cache" : " --fem-cache " + cache) + " 2>" +
-                          err.string();
+                          (cache.empty() ? " --no-fem-cache" : " --fem-cache " + cache) +
+                          " >/dev/null 2>" + err.string();  // not --quiet: it hides warnings
   const int status = std::system(cmd.c_str());
   FemRun r;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

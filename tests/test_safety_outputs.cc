@@ -58,7 +58,8 @@ std::vector<std::string> run_args(const fs::path& out, const std::string& spacin
 // staged and leaves no stray file.
 TEST(SafeOutputs, KilledRunsLeaveThePreviousOutputsWhole) {
   const fs::path dir = fresh_dir("bbm_safe_kill_"), out = dir / "out";
-  ASSERT_EQ(wait_for(spawn_bbm(run_args(out, "0.25"))), 0);
+  // 0, or 1 where a gate cannot be judged on the DEM alone: the files are whole either way.
+  ASSERT_LE(wait_for(spawn_bbm(run_args(out, "0.25"))), 1);
   std::ofstream(out / "my_notes.txt") << "mine";
   const auto before = snapshot(out);
   int killed = 0;
@@ -80,7 +81,7 @@ TEST(SafeOutputs, KilledRunsLeaveThePreviousOutputsWhole) {
     EXPECT_EQ(now, was) << "killed after " << ms << " ms";
   }
   EXPECT_GE(killed, 3) << "the runs finished before they could be killed";
-  ASSERT_EQ(wait_for(spawn_bbm(run_args(out, "0.125"))), 0);
+  ASSERT_LE(wait_for(spawn_bbm(run_args(out, "0.125"))), 1);
   expect_no_strays(out);
   EXPECT_NE(slurp(out / "results.json"), before.at("results.json"));  // the new run landed
   EXPECT_EQ(slurp(out / "my_notes.txt"), "mine");
@@ -95,8 +96,8 @@ TEST(SafeOutputs, TwoConcurrentRunsIntoOneFolderDoNotInterleave) {
     a.erase(a.begin() + 7, a.begin() + 11);  // static solves: fast, so the two overlap
     b.erase(b.begin() + 7, b.begin() + 11);
     const pid_t pa = spawn_bbm(a), pb = spawn_bbm(b);
-    ASSERT_EQ(wait_for(pa), 0);
-    ASSERT_EQ(wait_for(pb), 0);
+    ASSERT_LE(wait_for(pa), 1);
+    ASSERT_LE(wait_for(pb), 1);
     nlohmann::json j;
     std::ifstream(out / "results.json") >> j;
     const long particles = j[0]["dem"]["particles"].get<long>();
