@@ -158,7 +158,11 @@ TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
   // Wait until the first frame is in place, then kill hard.
   for (int k = 0; k < 300; ++k) {
     bool any = false;
-    for (const auto& e : fs::directory_iterator(dir)) any |= e.path().extension() == ".vtp";
+    // The frames are staged in a folder inside `dir` until the run ends (compare/output_folder.h).
+    // (error codes, not exceptions: the folder may go while it is listed)
+    std::error_code ec;
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+      any |= it->path().extension() == ".vtp";
     if (any) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
