@@ -3,7 +3,7 @@
 
     same_bits.py OLD_DIR NEW_DIR
 
-Every results.json (the run's and each case's) must be equal once the timings are taken out:
+Every JSON file (results.json, calibration.json) must be equal once the timings are taken out:
 keys that time the run (TIMING_KEYS) and the cache's own bookkeeping (whether a level came
 from the FEM cache, which differs between a cold and a warm run of the same code). Every VTK
 file (.vtu, .vtp, .vtm, .pvd) and every CSV of numbers must be byte-identical. Markdown
@@ -61,13 +61,13 @@ def main():
     old_files = sorted(p.relative_to(old) for p in old.rglob("*") if p.is_file() and ".bbm" not in str(p))
     for rel in old_files:
         a, b = old / rel, new / rel
-        if rel.name != "results.json" and rel.suffix not in BYTE_SUFFIXES and rel.suffix != ".csv":
+        if rel.suffix not in BYTE_SUFFIXES and rel.suffix not in (".csv", ".json"):
             continue
         if not b.is_file():
             differences.append(f"{rel}: missing from {new}")
             continue
         compared += 1
-        if rel.name == "results.json":
+        if rel.suffix == ".json":
             d = first_difference(strip(json.loads(a.read_text())), strip(json.loads(b.read_text())))
             if d:
                 differences.append(f"{rel}: {d}")
