@@ -4,7 +4,7 @@
     same_bits.py OLD_DIR NEW_DIR
 
 Every JSON file (results.json, calibration.json) must be equal once the timings are taken out:
-keys that time the run (TIMING_KEYS) and the cache's own bookkeeping (whether a level came
+paths relative to the folder, keys that time the run (TIMING_KEYS) and the cache's own bookkeeping (whether a level came
 from the FEM cache, which differs between a cold and a warm run of the same code). Every VTK
 file (.vtu, .vtp, .vtm, .pvd) and every CSV of numbers must be byte-identical. Markdown
 reports carry timings and are not compared. Prints one line per difference and exits 1 if
@@ -12,6 +12,7 @@ there is any; DEVELOPERS.md ("Same bits") says which commit the refactor was com
 """
 import json
 import pathlib
+import re
 import sys
 
 # Keys whose value is a time measured on the machine (seconds of wall clock), or says where a
@@ -20,6 +21,11 @@ TIMING_KEYS = {"wall_s", "wall_time", "setup_wall_s", "integrate_wall_s", "omega
                "spectrum_wall_s", "integration_s", "spectrum_s", "from_cache", "cached",
                "fem_cache", "levels_from_cache", "solved_levels", "cache"}
 BYTE_SUFFIXES = {".vtu", ".vtp", ".vtm", ".pvd"}
+
+
+def relative(text, folder):
+    text = text.replace(str(folder.resolve()), "<out>").replace(str(folder), "<out>")
+    return re.sub(r'"[^"]*/(cases/[^"]*)"', r'"\1"', text)
 
 
 def strip(value):
@@ -68,7 +74,11 @@ def main():
             continue
         compared += 1
         if rel.suffix == ".json":
-            d = first_difference(strip(json.loads(a.read_text())), strip(json.loads(b.read_text())))
+            # Paths name the folder they were written to and the checkout the scenes came from:
+            # compared relative to those.
+            ja = json.loads(relative(a.read_text(), old))
+            jb = json.loads(relative(b.read_text(), new))
+            d = first_difference(strip(ja), strip(jb))
             if d:
                 differences.append(f"{rel}: {d}")
         elif rel.suffix == ".csv" and "wall" in a.read_text().splitlines()[0]:
