@@ -107,18 +107,31 @@ target_link_libraries(bbm_fem_stack PUBLIC bbm_fem_field PRIVATE ${CMAKE_DL_LIBS
 target_compile_definitions(bbm_fem_stack PRIVATE BBM_FEM_LIBRARY="$<TARGET_FILE:bbm_fem>")
 add_dependencies(bbm_fem_stack bbm_fem)
 
-# compare: what is asked of the solvers, reports; and the CLI (which reaches the FEM solver
-# only through bbm_fem_stack).
-add_library(bbm_compare compare/report.cc compare/compare.cc compare/requirements.cc compare/bars.cc compare/tables.cc
-  compare/commands.cc compare/paths.cc compare/output_folder.cc compare/fields.cc compare/extremes.cc compare/family.cc
-  compare/study.cc compare/study_report.cc compare/transfer.cc
-  compare/failure_stability.cc compare/failure_fem.cc compare/failure_study.cc
-  compare/failure_svg.cc compare/failure_warnings.cc compare/failure_resolution.cc
-  compare/failure_corner.cc compare/failure_solver.cc compare/resultants.cc)
+# compare: the comparison itself, the questions both solvers answer, their pairing, verdicts
+# and gates (compare/README.md); it reaches the FEM solver only through bbm_fem_stack.
+add_library(bbm_compare compare/compare.cc compare/questions.cc compare/answer_dem.cc
+  compare/answer_fem.cc compare/gates.cc compare/requirements.cc compare/bars.cc compare/fields.cc
+  compare/extremes.cc compare/resultants.cc compare/fem_warnings.cc compare/vtm.cc)
 target_link_libraries(bbm_compare PUBLIC bbm_dem bbm_fem_stack nlohmann_json::nlohmann_json)
+# compare/report: results.json, CSV, Markdown tables, SVG, output folders (compare/report/README.md).
+add_library(bbm_report compare/report/report.cc compare/report/case_json.cc compare/report/tables.cc
+  compare/report/paths.cc compare/report/output_folder.cc compare/report/failure_svg.cc)
+target_link_libraries(bbm_report PUBLIC bbm_compare)
+# compare/studies: the accuracy-against-cost study, the transfer table, the failure studies.
+add_library(bbm_studies compare/studies/family.cc compare/studies/study.cc
+  compare/studies/study_report.cc compare/studies/transfer.cc compare/studies/failure_stability.cc
+  compare/studies/failure_fem.cc compare/studies/failure_study.cc
+  compare/studies/failure_resolution.cc compare/studies/failure_corner.cc
+  compare/studies/failure_solver.cc)
+target_link_libraries(bbm_studies PUBLIC bbm_report)
+# compare/cli: the subcommands as library calls (the tests call them too), and main.
+add_library(bbm_cli compare/cli/commands.cc compare/cli/shared.cc compare/cli/run.cc
+  compare/cli/calibrate.cc compare/cli/transfer.cc compare/cli/verify.cc compare/cli/study.cc
+  compare/cli/subcommands.cc)
+target_link_libraries(bbm_cli PUBLIC bbm_studies PRIVATE CLI11::CLI11)
 
-add_executable(bbm compare/main.cc)
-target_link_libraries(bbm PRIVATE bbm_compare CLI11::CLI11)
+add_executable(bbm compare/cli/main.cc)
+target_link_libraries(bbm PRIVATE bbm_cli CLI11::CLI11)
 target_compile_definitions(bbm PRIVATE BBM_VERSION="${PROJECT_VERSION}")
 
 enable_testing()

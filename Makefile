@@ -28,25 +28,25 @@ verify: build
 	$(BUILD)/bin/bbm verify --out $(BUILD)/verify
 	$(BUILD)/bin/bbm verify --cases cases/probes --out $(BUILD)/verify/probes
 
-# Accuracy against cost (compare/study.h): the DEM and FEM sweep of a scene family in one
+# Accuracy against cost (compare/studies/study.h): the DEM and FEM sweep of a scene family in one
 # process, study.json / study.csv / report.md, then the charts (python3-matplotlib, PNG + SVG).
 # STUDY names a family or scene of cases/ (or a scene file); STUDY_FLAGS=--quick for a first look.
 STUDY ?= fixed_beam
 STUDY_FLAGS ?=
 study: build
 	$(BUILD)/bin/bbm study $(STUDY) --out $(BUILD)/study/$(notdir $(basename $(STUDY))) $(STUDY_FLAGS)
-	@/usr/bin/python3 compare/study_chart.py $(BUILD)/study/$(notdir $(basename $(STUDY)))/study.json \
+	@/usr/bin/python3 compare/report/study_chart.py $(BUILD)/study/$(notdir $(basename $(STUDY)))/study.json \
 	  $(BUILD)/study/$(notdir $(basename $(STUDY))) \
 	  || echo "charts: skipped (python3-matplotlib missing? make deps installs it)"
 
-# Pictures of every case in build/verify (compare/paraview_case.py), drawn with ParaView's pvbatch
+# Pictures of every case in build/verify (compare/report/paraview_case.py), drawn with ParaView's pvbatch
 # when ParaView is installed, else with VTK's Python (python3-vtk9), under a headless X server.
 # Installs neither ParaView nor anything that conflicts with it (`make paraview` installs it).
 RENDER ?= $(shell command -v pvbatch || echo /usr/bin/python3)
 pictures: verify
 	@.ci/install-deps .ci/debian-packages-pictures.txt
 	@status=0; for v in $(BUILD)/verify/*.vtm; do \
-	  xvfb-run -a $(RENDER) compare/paraview_case.py $$v $${v%.vtm}.png || status=1; done; exit $$status
+	  xvfb-run -a $(RENDER) compare/report/paraview_case.py $$v $${v%.vtm}.png || status=1; done; exit $$status
 
 # Optional: ParaView itself (paraview, python3-paraview; ~500 MB). The suite keeps building and
 # testing with it (nothing links VTK; the tests open VTK files with whichever Python has VTK).

@@ -74,8 +74,6 @@ struct CompareOptions {
   std::string fem_cache_dir;
 };
 
-
-
 // Every paired metric name (the Table 3 quantities first).
 const std::vector<std::string>& paired_metric_names();
 // The metrics a scene compares: compare.metrics, or by kind: a column asks for displacements
@@ -88,34 +86,5 @@ std::vector<std::string> scene_metrics(const Scene& s);
 fem::MetricFn fem_questions(const Scene& s, const dem::Model& m);  // m must outlive it
 
 CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions& o);
-
-
-// The DESIGN.md results.json object of one case.
-nlohmann::json case_json(const CaseComparison& c);
-
-// CSV rows: case,lambda,metric,dem,fem,fem_error,singular,ratio,analytic
-std::string csv_header();
-std::string csv_rows(const CaseComparison& c);
-
-// Table 3 of the paper in its layout, the paper's numbers beside ours (Markdown / terminal).
-std::string table3_md(const CaseComparison& c);
-std::string table3_text(const CaseComparison& c);
-// Derived gates and regression bands in two tables.
-std::string gates_md(const std::vector<const CaseComparison*>& cases);
-// Each method's stress extremes with their places and each method at the other's place.
-std::string extremes_md(const CaseComparison& c);
-// The DEM body's extents beside the scene's, and the warnings of the case.
-std::string body_md(const CaseComparison& c);
-// A short reading of one case in words, from its numbers.
-std::string reading_md(const CaseComparison& c);
-
-// A .vtm that opens the DEM .vtp and the FEM field in one ParaView session, same coordinates.
-// A block of one file is a data set; a block of several (the FEM's MPI pieces) a multi-piece
-// data set of them.
-struct VtmBlock {
-  std::string name;
-  std::vector<std::string> files;  // relative to the .vtm
-};
-void write_vtm(const std::string& path, const std::vector<VtmBlock>& blocks);
 
 }  // namespace bbm::compare

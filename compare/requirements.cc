@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "compare/fields.h"
-#include "compare/report.h"
 
 namespace bbm::compare {
 

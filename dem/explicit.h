@@ -180,7 +180,7 @@ Spectrum estimate_spectrum(const Model& m, const BondKernel& kernel,
                            OmegaMinMethod method = OmegaMinMethod::two_level, int threads = 1);
 // omega_max itself (Lanczos to 1e-10 relative: a Ritz value, from below, not a bound): where
 // the true spectrum is the prediction, as for the stability boundary of the failure study
-// (compare/failure_stability.cc); the solver's steps use the bound.
+// (compare/studies/failure_stability.cc); the solver's steps use the bound.
 double omega_max_ritz(const Model& m, const BondKernel& kernel);
 
 // Steps the spectrum allows: the optimal rate of a two-step stationary iteration (heavy ball

@@ -124,7 +124,7 @@ struct Result {
 // Static equilibrium K u = f with supports eliminated (CHOLMOD supernodal LL^T, dem/spd_factor.h,
 // or, for m.static_solver = amg, PCG with a multigrid preconditioner, dem/static_amg.h); with ties, of
 // T^T K T x = T^T f, u = T x, where T maps the free DOFs to all (a slave is c times its master).
-// What the solve leaves to judge it by (the solver-limits study, compare/failure_solver.cc):
+// What the solve leaves to judge it by (the solver-limits study, compare/studies/failure_solver.cc):
 // the normwise backward error eta = |f - K x| / (|K| |x| + |f|) (infinity norms) after the
 // refinement step, the relative change |dx| / |x| that step made (the forward error of the first
 // solve, to first order), and, when asked, an estimate of cond(K) in the 2-norm: the Gershgorin

@@ -78,7 +78,7 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
     run.refinement_change = info.refinement_change;
     // Exact: the discrete model's answer to round-off. The error bar is that round-off, not 0:
     // the refinement step's change measures the first solve's forward error (cond(K) times its
-    // backward error, 4e-7 relative at L/h = 200, compare/failure_solver.cc), which bounds the
+    // backward error, 4e-7 relative at L/h = 200, compare/studies/failure_solver.cc), which bounds the
     // refined solution's to first order. In m, over the translations; compare.cc scales it per
     // metric (bearing plates' ties included: the tied solve refines the same way).
     double umax = 0;

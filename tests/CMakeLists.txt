@@ -9,7 +9,7 @@ include(GoogleTest)
 # bbm_add_test(NAME LABEL SOURCES...): one executable, each TEST() a ctest entry with LABEL.
 function(bbm_add_test name label)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE bbm_compare bbm_test_main)
+  target_link_libraries(${name} PRIVATE bbm_cli bbm_test_main)
   target_compile_definitions(${name} PRIVATE
     BBM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BBM_CLI="$<TARGET_FILE:bbm>")
   add_dependencies(${name} bbm)
@@ -70,3 +70,8 @@ add_test(NAME first_scene
   COMMAND ${CMAKE_SOURCE_DIR}/tests/first_scene.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
           ${CMAKE_BINARY_DIR}/first-scene)
 set_tests_properties(first_scene PROPERTIES LABELS unit TIMEOUT 120)
+
+# The house rules (DEVELOPERS.md, "Where things go"): file and function sizes, include direction.
+add_test(NAME house COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/house/check_house.py
+         ${CMAKE_SOURCE_DIR})
+set_tests_properties(house PROPERTIES LABELS unit TIMEOUT 120)

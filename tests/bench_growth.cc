@@ -21,7 +21,7 @@
 #include <cmath>
 #include <vector>
 
-#include "compare/scaling.h"
+#include "compare/studies/scaling.h"
 #include "dem/model.h"
 #include "test_util.h"
 

@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "cases/scene.h"
-#include "compare/failure.h"
+#include "compare/studies/failure.h"
 #include "dem/diagnostics.h"
 #include <algorithm>
 #include <filesystem>
@@ -93,7 +93,7 @@ TEST(Failure, StepsAtTheOptimalDampingWithinOneAndAHalfTimesTheSpectralEstimate)
   }
 }
 
-// Q1 one cell deep locks in bending by the closed form of compare/failure_fem.cc (derived there
+// Q1 one cell deep locks in bending by the closed form of compare/studies/failure_fem.cc (derived there
 // and in dem/README.md): 1 / (1/(1 - nu'^2) + (a/b)^2 / (2 (1 + nu'))), a/b = 1 for the square
 // cells of level 0. The fixed beam's midspan deflection is not pure bending: its Timoshenko
 // shear share S/B = (q L^2 / (8 kappa G A)) / (q L^4 / (384 E I)) = 4 (E/G) / kappa (h/L)^2

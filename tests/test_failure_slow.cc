@@ -9,7 +9,7 @@
 #include <sys/wait.h>
 
 #include "cases/scene.h"
-#include "compare/failure.h"
+#include "compare/studies/failure.h"
 #include "dem/homogenise.h"
 #include "dem/policy.h"
 #include "test_util.h"

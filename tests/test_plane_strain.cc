@@ -15,7 +15,7 @@
 #include "cases/errors.h"
 #include "cases/scene.h"
 #include "compare/compare.h"
-#include "compare/transfer.h"
+#include "compare/studies/transfer.h"
 #include "dem/diagnostics.h"
 #include "dem/homogenise.h"
 #include "dem/policy.h"

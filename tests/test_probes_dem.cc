@@ -22,7 +22,7 @@
 #include "cases/errors.h"
 #include "cases/scene.h"
 #include "compare/compare.h"
-#include "compare/transfer.h"
+#include "compare/studies/transfer.h"
 #include "dem/diagnostics.h"
 #include "dem/policy.h"
 #include "dem/section.h"

@@ -158,7 +158,7 @@ TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
   // Wait until the first frame is in place, then kill hard.
   for (int k = 0; k < 300; ++k) {
     bool any = false;
-    // The frames are staged in a folder inside `dir` until the run ends (compare/output_folder.h).
+    // The frames are staged in a folder inside `dir` until the run ends (compare/report/output_folder.h).
     // (error codes, not exceptions: the folder may go while it is listed)
     std::error_code ec;
     for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
@@ -360,7 +360,7 @@ TEST(HugePages, TheCliRunsWithTheTunableUnlessTold) {
     EXPECT_LE(s.code, 1);
   }
   {
-    // A small DEM-only run is not worth the re-execution (compare/main.cc): it runs as started.
+    // A small DEM-only run is not worth the re-execution (compare/cli/main.cc): it runs as started.
     const Seen s = watch_tunables(
         spawn_bbm_env({"run", BBM_SOURCE_DIR "/cases/fixed_beam.toml", "--quiet", "--only",
                        "dem", "--out", (dir / "d").string()},

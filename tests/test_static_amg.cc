@@ -9,7 +9,7 @@
 #include "cases/scene.h"
 #include "compare/bars.h"
 #include "compare/compare.h"
-#include "compare/report.h"
+#include "compare/report/report.h"
 #include "dem/model.h"
 #include "dem/run.h"
 #include "dem/static_amg.h"

@@ -8,7 +8,7 @@
 #include <cmath>
 #include <random>
 
-#include "compare/family.h"
+#include "compare/studies/family.h"
 #include "compare/fields.h"
 #include "dem/diagnostics.h"
 #include "dem/model.h"

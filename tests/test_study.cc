@@ -1,4 +1,4 @@
-// Accuracy against cost (compare/study.h), the FEM level cache (fem.h, LevelCache) and
+// Accuracy against cost (compare/studies/study.h), the FEM level cache (fem.h, LevelCache) and
 // fem.degree = "auto". No timing is asserted: only what the points are, which sizes and
 // errors they carry, and invariants of the sweep.
 #include <gtest/gtest.h>
@@ -11,10 +11,10 @@
 #include <sstream>
 #include <sys/wait.h>
 
-#include "compare/commands.h"
+#include "compare/cli/commands.h"
 #include "compare/compare.h"
-#include "compare/scaling.h"
-#include "compare/study.h"
+#include "compare/studies/scaling.h"
+#include "compare/studies/study.h"
 #include "fem_reference/fem.h"
 #include "test_util.h"
 
@@ -122,7 +122,7 @@ TEST(Study, QuickSweepOfASmallFamily) {
   EXPECT_NE(md.find("Cheapest model that reaches 10 / 5 / 2 / 1 %"), std::string::npos);
 
   // The chart script's data path (no matplotlib needed): every chart's series from study.json.
-  const std::string script = std::string(BBM_SOURCE_DIR) + "/compare/study_chart.py";
+  const std::string script = std::string(BBM_SOURCE_DIR) + "/compare/report/study_chart.py";
   const std::string check = "/usr/bin/python3 " + script + " --check " +
                             (out / "study.json").string() + " > " + (out / "check").string() +
                             " 2>&1";
@@ -289,7 +289,7 @@ TEST(FemDegreeAuto, OnlyAutoIsAcceptedAsAString) {
   }
 }
 
-// The study's and the growth benchmark's statistics (compare/scaling.h): a power law's log-log
+// The study's and the growth benchmark's statistics (compare/studies/scaling.h): a power law's log-log
 // slope is its exponent, whatever its constant; equal sizes or a single point give no slope;
 // the median of an even count is the mean of the middle two.
 TEST(Scaling, SlopeOfAPowerLawIsItsExponentAndTheMedianIsTheMiddle) {

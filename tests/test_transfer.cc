@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "compare/compare.h"
-#include "compare/transfer.h"
+#include "compare/studies/transfer.h"
 #include "dem/homogenise.h"
 #include "dem/policy.h"
 

@@ -145,7 +145,7 @@ TEST(Vtk, FrameEstimateIsNearTheSteps) {
   EXPECT_DOUBLE_EQ(e.frames, std::floor(e.steps / 100) + 2);
 }
 
-#include "compare/report.h"
+#include "compare/report/report.h"
 
 // The FEM field: the same array names as the DEM, with units, in the same coordinates.
 TEST(Vtk, FemFieldReadsBack) {
