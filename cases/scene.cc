@@ -17,62 +17,10 @@
 #include "cases/beam_statics.h"
 #include "cases/scene_limits.h"
 #include "cases/scene_reader.h"
+#include "cases/scene_schema.h"
 #include "cases/supports.h"
 
 namespace bbm {
-
-const char* edge_name(Edge e) {
-  switch (e) {
-    case Edge::left: return "left";
-    case Edge::right: return "right";
-    case Edge::bottom: return "bottom";
-    case Edge::top: return "top";
-  }
-  return "?";
-}
-
-const char* support_name(SupportKind s) {
-  switch (s) {
-    case SupportKind::none: return "free";
-    case SupportKind::fixed: return "fixed";
-    case SupportKind::pinned: return "pinned";
-    case SupportKind::roller_x: return "roller_x";
-    case SupportKind::roller_y: return "roller_y";
-  }
-  return "?";
-}
-
-const char* calibration_name(CalibrationPolicy c) {
-  switch (c) {
-    case CalibrationPolicy::paper: return "paper";
-    case CalibrationPolicy::column: return "column";
-    case CalibrationPolicy::lattice: return "lattice";
-    case CalibrationPolicy::section: return "section";
-  }
-  return "?";
-}
-
-const char* packing_name(Packing p) {
-  switch (p) {
-    case Packing::square: return "square";
-    case Packing::square_centered: return "square_centered";
-    case Packing::hexagonal: return "hexagonal";
-  }
-  return "?";
-}
-
-const char* dem_solver_name(DemSolver s) {
-  return s == DemSolver::static_solve ? "static" : "explicit";
-}
-
-const char* dem_static_solver_name(DemStaticSolver s) {
-  switch (s) {
-    case DemStaticSolver::direct: return "direct";
-    case DemStaticSolver::amg: return "amg";
-    case DemStaticSolver::automatic: return "auto";
-  }
-  return "?";
-}
 
 double estimated_particles(const Scene& s) {
   // (W/s + 1)(H/s + 1) discs, about twice that with the centre discs, 2/sqrt(3) times that in
@@ -189,7 +137,7 @@ Scene parse_scene(const std::string& text, const std::string& file,
 
   {  // [geometry]
     TableReader g(root.table("geometry"), "geometry", ctx);
-    g.choice<int>("shape", 0, {{"rectangle", 0}});
+    g.choice<int>("shape", 0, shape_choices());
     s.geometry.width = g.number("width", std::nullopt, positive, "> 0 [m]");
     s.geometry.height = g.number("height", std::nullopt, positive, "> 0 [m]");
     s.geometry.thickness = g.number("thickness", std::nullopt, positive, "> 0 [m]");
@@ -227,13 +175,8 @@ Scene parse_scene(const std::string& text, const std::string& file,
   {  // [supports]
     TableReader sup(root.table("supports"), "supports", ctx);
     for (Edge e : kAllEdges)
-      s.supports[static_cast<int>(e)] = sup.choice<SupportKind>(
-          edge_name(e), SupportKind::none,
-          {{"free", SupportKind::none},
-           {"fixed", SupportKind::fixed},
-           {"pinned", SupportKind::pinned},
-           {"roller_x", SupportKind::roller_x},
-           {"roller_y", SupportKind::roller_y}});
+      s.supports[static_cast<int>(e)] =
+          sup.choice<SupportKind>(edge_name(e), SupportKind::none, support_choices());
     read_bearings(sup, ctx, s);
     sup.finish();
     const std::string modes = unrestrained_modes(s);
@@ -281,20 +224,14 @@ Scene parse_scene(const std::string& text, const std::string& file,
 
   {  // [dem]
     TableReader d(root.table("dem"), "dem", ctx);
-    s.dem.packing = d.choice<Packing>("packing", std::nullopt,
-                                      {{"square", Packing::square},
-                                       {"square_centered", Packing::square_centered},
-                                       {"hexagonal", Packing::hexagonal}});
+    s.dem.packing = d.choice<Packing>("packing", std::nullopt, packing_choices());
     const double min_side = std::min(s.geometry.width, s.geometry.height);
     s.dem.spacing = d.number("spacing", std::nullopt, positive, "> 0 [m]");
     if (s.dem.spacing > min_side)
       d.fail("spacing", "larger than the body (" + fmt(s.dem.spacing) + " m > shorter side " +
                             fmt(min_side) + " m): no two particles fit across it");
-    s.dem.calibration = d.choice<CalibrationPolicy>("calibration", CalibrationPolicy::paper,
-                                              {{"paper", CalibrationPolicy::paper},
-                                               {"column", CalibrationPolicy::column},
-                                               {"lattice", CalibrationPolicy::lattice},
-                                               {"section", CalibrationPolicy::section}});
+    s.dem.calibration =
+        d.choice<CalibrationPolicy>("calibration", CalibrationPolicy::paper, calibration_choices());
     const toml::node* lam = d.get("lambda");
     const auto lam_ok = [](double v) { return v > 0.0 && v <= 2.0; };
     if (lam && lam->is_string()) {  // dem.lambda = "calibrate": the column policy
@@ -321,22 +258,15 @@ Scene parse_scene(const std::string& text, const std::string& file,
     if (s.dem.bond_young && s.dem.calibration != CalibrationPolicy::paper)
       d.fail("bond_young", std::string("dem.calibration = \"") + calibration_name(s.dem.calibration) +
                                "\" chooses the bond modulus itself (or lambda with E_bond = E)");
-    s.dem.solver = d.choice<DemSolver>(
-        "solver", DemSolver::static_solve,
-        {{"static", DemSolver::static_solve}, {"explicit", DemSolver::explicit_dynamics}});
-    s.dem.static_solver = d.choice<DemStaticSolver>(
-        "static_solver", DemStaticSolver::automatic,
-        {{"auto", DemStaticSolver::automatic},
-         {"direct", DemStaticSolver::direct},
-         {"amg", DemStaticSolver::amg}});
+    s.dem.solver = d.choice<DemSolver>("solver", DemSolver::static_solve, dem_solver_choices());
+    s.dem.static_solver = d.choice<DemStaticSolver>("static_solver", DemStaticSolver::automatic,
+                                                    dem_static_solver_choices());
     s.dem.bond_tolerance = d.number(
         "bond_tolerance", 0.02, [](double v) { return v >= 0.0 && v <= 0.2; }, "in [0, 0.2]");
     s.dem.small_radius = d.number(
         "small_radius", 0.4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
-    s.dem.integrator = d.choice<DemIntegrator>(
-        "integrator", DemIntegrator::central_difference,
-        {{"central_difference", DemIntegrator::central_difference},
-         {"printed", DemIntegrator::printed}});
+    s.dem.integrator = d.choice<DemIntegrator>("integrator", DemIntegrator::central_difference,
+                                               dem_integrator_choices());
     s.dem.dt_factor = d.number(
         "dt_factor", 0.9, [](double v) { return v > 0.0 && v < 1.0; },
         "in (0, 1): a time step at or above the critical one is unstable");
@@ -397,14 +327,12 @@ Scene parse_scene(const std::string& text, const std::string& file,
     // Without fem.refinements the study waits for every metric up to level 5 or first_level.
     if (!s.fem.refinements_given) s.fem.refinements = std::max(5, s.fem.first_level);
     s.fem.adaptive = r.boolean("adaptive", false);
-    s.fem.solver = r.choice<std::string>("solver", std::string("cholmod"),
-                                         {{"cholmod", "cholmod"}, {"umfpack", "umfpack"}});
+    s.fem.solver = r.choice<std::string>("solver", std::string("cholmod"), fem_solver_choices());
     if (r.has("converge_on")) s.fem.converge_on = r.strings("converge_on");
     s.fem.max_dofs = r.integer("max_dofs", s.fem.max_dofs, 100, 1000000000L);
     s.fem.tolerance = r.number(
         "tolerance", 1e-4, [](double v) { return v > 0.0 && v < 1.0; }, "in (0, 1)");
-    s.fem.plane_strain =
-        r.choice<bool>("plane", false, {{"stress", false}, {"strain", true}});
+    s.fem.plane_strain = r.choice<bool>("plane", false, fem_plane_choices());
     r.finish();
   }
   if (s.material.stiffness && s.fem.plane_strain)
@@ -419,13 +347,7 @@ Scene parse_scene(const std::string& text, const std::string& file,
                                    " (a very slender body or a high fem.first_level)");
   }
 
-  s.analytic = root.choice<AnalyticKind>(
-      "analytic", AnalyticKind::none,
-      {{"none", AnalyticKind::none},
-       {"axial", AnalyticKind::axial},
-       {"fixed_beam_uniform", AnalyticKind::fixed_beam_uniform},
-       {"cantilever_end_load", AnalyticKind::cantilever_end_load},
-       {"simply_supported", AnalyticKind::simply_supported}});
+  s.analytic = root.choice<AnalyticKind>("analytic", AnalyticKind::none, analytic_choices());
   if (s.material.stiffness && s.analytic != AnalyticKind::none)
     ctx.fail("analytic",
              "the closed form is the isotropic material's (E, nu), not material.stiffness's",
@@ -472,19 +394,13 @@ Scene parse_scene(const std::string& text, const std::string& file,
       TableReader r(*arr->get(k)->as_table(), "gates[" + std::to_string(k) + "]", ctx);
       Gate gate;
       gate.metric = r.string("metric", std::nullopt);
-      gate.on = r.choice<std::string>("on", std::string("ratio"),
-                                      {{"ratio", "ratio"},
-                                       {"analytic_ratio", "analytic_ratio"},
-                                       {"fem_analytic_ratio", "fem_analytic_ratio"},
-                                       {"value", "value"}});
+      gate.on = r.choice<std::string>("on", std::string("ratio"), gate_on_choices());
       if (!r.has("min") && !r.has("max")) r.fail("max", "missing (give min, max or both)");
       gate.min = r.number("min", -INFINITY);
       gate.max = r.number("max", INFINITY);
       if (gate.min > gate.max) r.fail("max", "must not be below min");
       gate.why = r.string("why", std::string());
-      gate.kind = r.choice<GateKind>("kind", std::nullopt,
-                                     {{"derived", GateKind::derived},
-                                      {"regression", GateKind::regression}});
+      gate.kind = r.choice<GateKind>("kind", std::nullopt, gate_kind_choices());
       gate.measured_at = r.string("measured_at", std::string());
       if (gate.kind == GateKind::derived && gate.why.empty())
         r.fail("why", "a derived gate says where its bounds come from");
