@@ -14,8 +14,8 @@ option(BBM_FUZZ "Build only the libFuzzer target of scene parsing (needs clang)"
 if(BBM_FUZZ)
   find_package(tomlplusplus REQUIRED)
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -g)
-  add_library(bbm_scene cases/scene.cc cases/scene_schema.cc cases/scene_limits.cc cases/analytic.cc cases/supports.cc
-    cases/beam_statics.cc
+  add_library(bbm_scene cases/scene.cc cases/scene_read.cc cases/scene_validate.cc cases/scene_schema.cc
+    cases/scene_limits.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc
     cases/cut_statics.cc)
   target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
   target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus)
@@ -47,8 +47,8 @@ add_compile_options(-Wall -Wextra)
 # cases: scene schema, loader, closed forms. The root of the dependency direction.
 # cases/files.cc: zlib's CRC-32 and the code version that every cache entry carries.
 find_package(ZLIB REQUIRED)
-add_library(bbm_scene cases/scene.cc cases/scene_schema.cc cases/scene_limits.cc cases/analytic.cc cases/supports.cc
-  cases/beam_statics.cc
+add_library(bbm_scene cases/scene.cc cases/scene_read.cc cases/scene_validate.cc cases/scene_schema.cc
+  cases/scene_limits.cc cases/analytic.cc cases/supports.cc cases/beam_statics.cc
   cases/cut_statics.cc cases/files.cc)
 target_include_directories(bbm_scene PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(bbm_scene PRIVATE tomlplusplus::tomlplusplus ZLIB::ZLIB)
