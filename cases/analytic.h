@@ -43,7 +43,7 @@ bool analytic_section(const Scene& s, double x, double& v_kn, double& m_knm);
 // Why the scene contradicts its `analytic` form's assumptions, naming the assumption (supports,
 // load kind): e.g. a cantilever form on a beam clamped at both ends, a uniform-load form on an
 // end load. Empty when it does not (or for none). The plane is no assumption: every form uses
-// the plane's modulus E' (plane_modulus). scene.cc refuses a contradiction as bad input.
+// the plane's modulus E' (plane_modulus). scene_validate.cc refuses a contradiction as bad input.
 std::string analytic_contradiction(const Scene& s);
 
 // The axial column's d_a = F l / (E A) [m] (eq. 11, with E whatever fem.plane says: the

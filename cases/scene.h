@@ -262,7 +262,7 @@ struct Scene {
   CompareSettings compare;
   long max_memory_mib = 0;  // budget for the peak resident memory of one run [MiB]
   // Keys given that the scene's solver, policy or kind does not use, one line each naming the
-  // key and what would use it (scene.cc); said at run time as warnings, never refused.
+  // key and what would use it (scene_validate.cc); said at run time as warnings, never refused.
   std::vector<std::string> warnings;
 
   SupportKind support(Edge e) const { return supports[static_cast<int>(e)]; }

@@ -1,6 +1,7 @@
 // Reading a scene's TOML: where errors point (Context), a table reader that records the keys it
 // used so that whatever is left over is an unknown key (TableReader), and --set overrides.
-// Internal to cases/scene.cc (it includes toml++); not part of the scene's interface.
+// Internal to the scene's loading (cases/scene*.cc, cases/supports.cc; it includes toml++); not
+// part of the scene's interface.
 #pragma once
 
 #include <cmath>
