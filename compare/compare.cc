@@ -189,7 +189,7 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
   c.ran_dem = o.run_dem;
   c.dem = run_dem_side(s, lambda, o);
   c.files = c.dem.files;
-  c.warnings = s.warnings;  // keys nothing uses (cases/scene.cc)
+  c.warnings = s.warnings;  // keys nothing uses (cases/scene_validate.cc)
   c.warnings.insert(c.warnings.end(), c.dem.warnings.begin(), c.dem.warnings.end());
   if (o.run_fem)  // Q1 in bending, volumetric locking (compare/fem_warnings.cc)
     for (const std::string& w : failure::fem_warnings(s)) c.warnings.push_back(w);

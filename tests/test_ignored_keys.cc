@@ -1,5 +1,5 @@
 // Nothing silently ignored (issue 26): a key the scene's solver, policy or packing does not use
-// is warned about by name, with what would use it (cases/scene.cc, unused_dem_keys); an unknown
+// is warned about by name, with what would use it (cases/scene_validate.cc, unused_dem_keys); an unknown
 // key stays an error; an `analytic` form whose assumptions the scene contradicts is refused as
 // bad input naming the assumption (cases/analytic.h, analytic_contradiction).
 #include <gtest/gtest.h>
