@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 
 #include "compare/compare.h"
+#include "compare/report/case_report.h"
 
 #include "test_util.h"
 
