@@ -54,7 +54,7 @@ SectionForces forces_at(const Model& m, const Eigen::VectorXd& u, const BondStat
     const bool i_left = p.x[i] < split, j_left = p.x[j] < split;
     if (i_left == j_left) continue;
     const double c = B.c[b], s = B.s[b];
-    // Local end forces the nodes exert on the bond (model.cc): node i (-N, V, Mi), node j
+    // Local end forces the nodes exert on the bond (model_solve.cc): node i (-N, V, Mi), node j
     // (N, -V, Mj). The bond acts on its particle with the opposite.
     const int left = i_left ? i : j;
     const double fl0 = i_left ? -bonds.N[b] : bonds.N[b];

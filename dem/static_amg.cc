@@ -287,7 +287,7 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double t
   for (int d = 0; d < n; ++d)
     if (m.held[d]) x[d] = 0.0;
 
-  // The normwise backward error, as the direct solve reports it (model.cc).
+  // The normwise backward error, as the direct solve reports it (model_solve.cc).
   Eigen::VectorXd r(n);
   A.apply(x, r);
   r = b - r;
