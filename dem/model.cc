@@ -123,22 +123,10 @@ Anchor make_anchor(const Model& m, const Scene& scene, int k, double wx, double 
   return a;
 }
 
-}  // namespace
-
-Model build_model(Particles particles, const BondList& list, const Scene& scene, double lambda) {
-  if (!(lambda > 0.0) || !std::isfinite(lambda))
-    throw InputError(scene.file, "dem.lambda", "must be > 0");
-  Model m;
-  m.particles = std::move(particles);
-  m.young = scene.dem.bond_young.value_or(scene.material.young);
-  m.thickness = scene.geometry.thickness;
-  m.lambda = lambda;
-  m.density = scene.material.density;
-  m.material = scene.material;
-  m.static_solver = scene.dem.static_solver;
+// The bonds' constants: ends ordered i < j, length and direction, section (eq. (6) row) and
+// contact point.
+void make_bonds(Model& m, const BondList& list, double lambda) {
   const Particles& p = m.particles;
-  const int n = p.size();
-
   Bonds& B = m.bonds;
   const int nb = list.size();
   B.i = list.i;
@@ -163,46 +151,77 @@ Model build_model(Particles particles, const BondList& list, const Scene& scene,
     B.si[b] = l * p.r[i] / (p.r[i] + p.r[j]);
     B.sj[b] = l * p.r[j] / (p.r[i] + p.r[j]);
   }
+}
+
+// The support of edge e: its particles' held DOFs, or an anchor to the wall for a particle off it.
+void hold_edge(Model& m, const Scene& scene, Edge e) {
+  const Particles& p = m.particles;
+  const auto& on = p.on(e);
+  std::array<bool, 3> h = holds(scene.support(e));
+  // The section policy frees the rotations of clamped particles: the continuum's clamp holds
+  // the translations only, and held rotations add a stiff layer at the wall (dem/README.md).
+  if (scene.support(e) == SupportKind::fixed && !scene.dem.clamp_holds_rotation) h[2] = false;
+  const bool vertical_edge = e == Edge::left || e == Edge::right;
+  const double wall = e == Edge::right ? scene.geometry.width : 0.0;
+  for (int k : on) {
+    // A particle on a supported vertical edge whose centre is not on it (the hexagonal odd
+    // rows' end discs): anchored to the wall point at its height, not held where it is.
+    if (scene.dem.wall_anchors && vertical_edge && scene.support(e) != SupportKind::none &&
+        std::abs(p.x[k] - wall) > 0.25 * p.r[k]) {
+      m.anchors.push_back(make_anchor(m, scene, k, wall, p.y[k], h));
+      continue;
+    }
+    for (int d = 0; d < 3; ++d)
+      if (h[d]) m.held[3 * k + d] = 1;
+  }
+}
+
+// The line load of edge e as nodal forces by tributary length, each with the point it acts at.
+void load_edge(Model& m, const Scene& scene, Edge e) {
+  const Particles& p = m.particles;
+  const auto& on = p.on(e);
+  const EdgeLoad& load = scene.load(e);
+  if (!load.present || on.empty()) return;
+  const bool vertical = e == Edge::left || e == Edge::right;
+  std::vector<double> t;
+  for (int k : on) t.push_back(vertical ? p.y[k] : p.x[k]);
+  const std::vector<double> w = tributary(t, scene.geometry.edge_length(e));
+  for (size_t q = 0; q < on.size(); ++q) {
+    m.f_ext[3 * on[q]] += load.line_load.x * w[q];
+    m.f_ext[3 * on[q] + 1] += load.line_load.y * w[q];
+    // The tributary segment's centroid on the edge: where this share of the load acts.
+    const double mid = (q == 0 ? 0.0 : 0.5 * (t[q - 1] + t[q])) + 0.5 * w[q];
+    const double W = scene.geometry.width, H = scene.geometry.height;
+    const double px = vertical ? (e == Edge::left ? 0.0 : W) : mid;
+    const double py = vertical ? mid : (e == Edge::bottom ? 0.0 : H);
+    m.loads.push_back({on[q], load.line_load.x * w[q], load.line_load.y * w[q], px, py});
+    add_load_couple(m, m.loads.back());
+  }
+}
+
+}  // namespace
+
+Model build_model(Particles particles, const BondList& list, const Scene& scene, double lambda) {
+  if (!(lambda > 0.0) || !std::isfinite(lambda))
+    throw InputError(scene.file, "dem.lambda", "must be > 0");
+  Model m;
+  m.particles = std::move(particles);
+  m.young = scene.dem.bond_young.value_or(scene.material.young);
+  m.thickness = scene.geometry.thickness;
+  m.lambda = lambda;
+  m.density = scene.material.density;
+  m.material = scene.material;
+  m.static_solver = scene.dem.static_solver;
+  const int n = m.particles.size();
+
+  make_bonds(m, list, lambda);
   size_edge_bonds(m, scene);
 
   m.held.assign(3 * static_cast<size_t>(n), 0);
   m.f_ext = Eigen::VectorXd::Zero(3 * n);
   for (Edge e : kAllEdges) {
-    const auto& on = p.on(e);
-    std::array<bool, 3> h = holds(scene.support(e));
-    // The section policy frees the rotations of clamped particles: the continuum's clamp holds
-    // the translations only, and held rotations add a stiff layer at the wall (dem/README.md).
-    if (scene.support(e) == SupportKind::fixed && !scene.dem.clamp_holds_rotation) h[2] = false;
-    const bool vertical_edge = e == Edge::left || e == Edge::right;
-    const double wall = e == Edge::right ? scene.geometry.width : 0.0;
-    for (int k : on) {
-      // A particle on a supported vertical edge whose centre is not on it (the hexagonal odd
-      // rows' end discs): anchored to the wall point at its height, not held where it is.
-      if (scene.dem.wall_anchors && vertical_edge && scene.support(e) != SupportKind::none &&
-          std::abs(p.x[k] - wall) > 0.25 * p.r[k]) {
-        m.anchors.push_back(make_anchor(m, scene, k, wall, p.y[k], h));
-        continue;
-      }
-      for (int d = 0; d < 3; ++d)
-        if (h[d]) m.held[3 * k + d] = 1;
-    }
-    const EdgeLoad& load = scene.load(e);
-    if (!load.present || on.empty()) continue;
-    const bool vertical = e == Edge::left || e == Edge::right;
-    std::vector<double> t;
-    for (int k : on) t.push_back(vertical ? p.y[k] : p.x[k]);
-    const std::vector<double> w = tributary(t, scene.geometry.edge_length(e));
-    for (size_t q = 0; q < on.size(); ++q) {
-      m.f_ext[3 * on[q]] += load.line_load.x * w[q];
-      m.f_ext[3 * on[q] + 1] += load.line_load.y * w[q];
-      // The tributary segment's centroid on the edge: where this share of the load acts.
-      const double mid = (q == 0 ? 0.0 : 0.5 * (t[q - 1] + t[q])) + 0.5 * w[q];
-      const double W = scene.geometry.width, H = scene.geometry.height;
-      const double px = vertical ? (e == Edge::left ? 0.0 : W) : mid;
-      const double py = vertical ? mid : (e == Edge::bottom ? 0.0 : H);
-      m.loads.push_back({on[q], load.line_load.x * w[q], load.line_load.y * w[q], px, py});
-      add_load_couple(m, m.loads.back());
-    }
+    hold_edge(m, scene, e);
+    load_edge(m, scene, e);
   }
   apply_bearings(m, scene);
   apply_patches(m, scene);
