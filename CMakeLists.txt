@@ -55,7 +55,8 @@ set_source_files_properties(cases/files.cc PROPERTIES
 
 # dem: the DEM-BBM solver (Eigen only; its VTK files are written without the VTK library, so
 # the suite builds beside any ParaView: README, "ParaView").
-add_library(bbm_dem dem/packing.cc dem/model.cc dem/model_solve.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc dem/explicit.cc
+add_library(bbm_dem dem/packing.cc dem/model.cc dem/model_solve.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc
+  dem/explicit.cc dem/bond_kernel.cc dem/integrate.cc dem/explicit_run.cc
   dem/spectrum.cc dem/omega_min.cc dem/vtk_output.cc dem/run.cc
   dem/stress.cc dem/diagnostics.cc dem/spd_factor.cc
   dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc dem/force_bounds.cc

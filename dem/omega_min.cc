@@ -20,7 +20,7 @@ double seconds_since(Clock::time_point t) {
 }
 
 // The bond's stiffness blocks in global axes, from the kernel's constants (the element of
-// bond_force in dem/explicit.cc: local rows f_i = (N, V, M_i), f_j = (-N, -V, M_j) with
+// bond_force in dem/bond_kernel.cc: local rows f_i = (N, V, M_i), f_j = (-N, -V, M_j) with
 // N = EA/l du, V = 12EI/l^3 dv + 6EI/l^2 (t_i + t_j), M_i = 6EI/l^2 dv + 4EI/l t_i + 2EI/l t_j),
 // rotated by R = [[c, -s, 0], [s, c, 0], [0, 0, 1]]: K_pq = R K_pq^local R^T.
 struct BondBlocks {

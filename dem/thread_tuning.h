@@ -1,7 +1,7 @@
 // Threads that never make a run slower on a shared machine (issue 27).
 //
-// Why: a time step of the explicit loop passes several OpenMP barriers (the kernel's three
-// phases and the end of its parallel region, the vector passes; dem/explicit.cc). libgomp lets
+// Why: a time step of the explicit loop (dem/integrate.cc) passes several OpenMP barriers (the
+// kernel's three phases and the end of its parallel region, the vector passes). libgomp lets
 // a thread that reaches a barrier first spin for up to GOMP_SPINCOUNT iterations (300 000 by
 // default, a few milliseconds) before it sleeps on a futex. On a machine whose cores are busy,
 // the thread it waits for has been descheduled for a competing process; the spinning thread
