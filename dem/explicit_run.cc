@@ -33,24 +33,13 @@ std::string ExplicitRun::failure_message(const std::string& case_name, double re
   return s.str();
 }
 
-ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, int threads,
-                         const std::function<void(ExplicitOptions&, const Model&)>& tune,
-                         OmegaMinMethod omega_min) {
-  const auto t0 = std::chrono::steady_clock::now();
-  ExplicitRun run;
-  run.model = build_model(scene, lambda);
-  const Model& m = run.model;
-  run.scheme = scheme;
-  const BondKernel kernel = BondKernel::build(m);
-  run.spectrum = estimate_spectrum(m, kernel, omega_min, threads);
+namespace {
+
+// The integrator's options for the scene at the run's time step and damping.
+ExplicitOptions explicit_options(const Scene& scene, const ExplicitRun& run, int threads) {
   const Spectrum& sp = run.spectrum;
-  run.damping = scene_damping(scene, scheme, sp);
-  run.dt_crit = critical_dt(scheme, run.damping, sp.omega_min, sp.omega_max);
-  run.dt = scene.dem.dt ? *scene.dem.dt : scene.dem.dt_factor * run.dt_crit;
-  run.optimal_steps = optimal_steps(sp.omega_min, sp.omega_max, scene.dem.residual_tol);
-  const ExplicitSystem sys = explicit_system(m, kernel, threads);
   ExplicitOptions o;
-  o.scheme = scheme;
+  o.scheme = run.scheme;
   o.dt = run.dt;
   o.damping = run.damping;
   o.residual_tol = scene.dem.residual_tol;
@@ -60,15 +49,15 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
   // Half the longest natural period, in steps, and at least ten residual checks.
   o.growth_window = std::max<long>(10L * o.check_every,
                                    std::lround(M_PI / (sp.omega_min * run.dt)));
-  if (tune) tune(o, m);
-  run.dt = o.dt;
-  o.dt_over_crit = o.dt / run.dt_crit;
-  run.predicted_radius = predicted_radius(scheme, o.damping, o.dt, sp.omega_min, sp.omega_max);
-  // The residual falls by about the spectral radius rho per step, so reaching the tolerance takes
-  // about ln(tol) / ln(rho) steps. The estimate rests on the spectrum's bounds, good to a few
-  // per cent; a run that would need a hundred times dem.max_steps cannot end converged, and is
-  // refused before it starts (a dem.dt of 1e-30 s once ran 117 s to say so).
-  // A radius of exactly 1 is a step so small that the damping's decay rounds away.
+  return o;
+}
+
+// The residual falls by about the spectral radius rho per step, so reaching the tolerance takes
+// about ln(tol) / ln(rho) steps. The estimate rests on the spectrum's bounds, good to a few
+// per cent; a run that would need a hundred times dem.max_steps cannot end converged, and is
+// refused before it starts (a dem.dt of 1e-30 s once ran 117 s to say so).
+// A radius of exactly 1 is a step so small that the damping's decay rounds away.
+void refuse_hopeless(const Scene& scene, const ExplicitRun& run, const ExplicitOptions& o) {
   if (run.predicted_radius > 0 && run.predicted_radius <= 1) {
     const double needed = run.predicted_radius < 1
                               ? std::log(o.residual_tol) / std::log(run.predicted_radius)
@@ -86,10 +75,13 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
       throw InputError(scene.file, scene.dem.dt ? "dem.dt" : "dem.max_steps", why.str());
     }
   }
-  Eigen::VectorXd u, v;
-  run.setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  run.stats = integrate(sys, o, u, v);
-  run.velocity = v;
+}
+
+// The run's result at the state u it ended in, with the error bounds of a finite one.
+void finish_result(ExplicitRun& run, const BondKernel& kernel, const ExplicitSystem& sys,
+                   const Eigen::VectorXd& u, int threads) {
+  const Model& m = run.model;
+  const Spectrum& sp = run.spectrum;
   if (u.allFinite()) {
     run.result = post_process(m, u);
     // The error bound of dem/README.md: e = u - u* = -K^-1 r on the free DOFs, so
@@ -112,6 +104,37 @@ ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, i
     run.result.particles = m.particles.size();
     run.result.bond_count = m.bonds.size();
   }
+}
+
+}  // namespace
+
+ExplicitRun run_explicit(const Scene& scene, double lambda, Integrator scheme, int threads,
+                         const std::function<void(ExplicitOptions&, const Model&)>& tune,
+                         OmegaMinMethod omega_min) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ExplicitRun run;
+  run.model = build_model(scene, lambda);
+  const Model& m = run.model;
+  run.scheme = scheme;
+  const BondKernel kernel = BondKernel::build(m);
+  run.spectrum = estimate_spectrum(m, kernel, omega_min, threads);
+  const Spectrum& sp = run.spectrum;
+  run.damping = scene_damping(scene, scheme, sp);
+  run.dt_crit = critical_dt(scheme, run.damping, sp.omega_min, sp.omega_max);
+  run.dt = scene.dem.dt ? *scene.dem.dt : scene.dem.dt_factor * run.dt_crit;
+  run.optimal_steps = optimal_steps(sp.omega_min, sp.omega_max, scene.dem.residual_tol);
+  const ExplicitSystem sys = explicit_system(m, kernel, threads);
+  ExplicitOptions o = explicit_options(scene, run, threads);
+  if (tune) tune(o, m);
+  run.dt = o.dt;
+  o.dt_over_crit = o.dt / run.dt_crit;
+  run.predicted_radius = predicted_radius(scheme, o.damping, o.dt, sp.omega_min, sp.omega_max);
+  refuse_hopeless(scene, run, o);
+  Eigen::VectorXd u, v;
+  run.setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  run.stats = integrate(sys, o, u, v);
+  run.velocity = v;
+  finish_result(run, kernel, sys, u, threads);
   run.result.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return run;
 }
