@@ -38,6 +38,47 @@ struct Squares {
   }
 };
 
+// Per particle: which translations are held (their reactions enter the consistent stress at
+// the support point, dem/stress.cc) and the lever arm from the centre to that point.
+struct HeldArms {
+  std::vector<double> dx, dy;
+  std::vector<uint8_t> hx, hy;
+};
+HeldArms held_arms(const Model& m) {
+  const Particles& p = m.particles;
+  const int n = p.size();
+  HeldArms h;
+  h.dx.assign(n, 0.0);
+  h.dy.assign(n, 0.0);
+  h.hx.assign(n, 0);
+  h.hy.assign(n, 0);
+  for (int k = 0; k < n; ++k) {
+    h.hx[k] = m.held[3 * k];
+    h.hy[k] = m.held[3 * k + 1];
+    if (h.hx[k] || h.hy[k]) {
+      const auto at = support_point(m, k);
+      h.dx[k] = at[0] - p.x[k];
+      h.dy[k] = at[1] - p.y[k];
+    }
+  }
+  return h;
+}
+
+// The stress bars from the sums of squares: eq. (10)'s over each disc, the consistent stress's
+// over each tile (none without tiles).
+void finish_stress(const Model& m, const Squares& eq10, const Squares& cons, double E,
+                   ForceBars& f) {
+  const Particles& p = m.particles;
+  const int n = p.size();
+  std::vector<double> disc(n), tile(n, 1.0);
+  for (int k = 0; k < n; ++k) disc[k] = M_PI * p.r[k] * p.r[k] * m.thickness;
+  f.stress = eq10.finish(disc, E);
+  if (static_cast<int>(m.tiles.area.size()) == n) {  // no tiles, no consistent stress
+    for (int k = 0; k < n; ++k) tile[k] = m.tiles.area[k] * m.thickness;
+    f.consistent = cons.finish(tile, E);
+  }
+}
+
 }  // namespace
 
 ForceBars force_bars(const Model& m, const Result& r, double E) {
@@ -53,27 +94,15 @@ ForceBars force_bars(const Model& m, const Result& r, double E) {
   for (auto* v : {&bs.N, &bs.V, &bs.Mi, &bs.Mj, &bs.sigma_max, &bs.sigma_min, &bs.tau, &f.fx,
                   &f.fy})
     v->resize(nb);
-  // Per particle: which translations are held (their reactions enter the consistent stress at
-  // the support point, dem/stress.cc) and the lever arm from the centre to that point.
-  std::vector<double> dx(n, 0.0), dy(n, 0.0);
-  std::vector<uint8_t> hx(n, 0), hy(n, 0);
-  for (int k = 0; k < n; ++k) {
-    hx[k] = m.held[3 * k];
-    hy[k] = m.held[3 * k + 1];
-    if (hx[k] || hy[k]) {
-      const auto at = support_point(m, k);
-      dx[k] = at[0] - p.x[k];
-      dy[k] = at[1] - p.y[k];
-    }
-  }
+  const HeldArms h = held_arms(m);
   Squares eq10(n), cons(n);
   // A force F on particle k applied at lever arm s adds s_a F_b to eq. (10); the consistent stress
   // adds it too and, when the translation b is held, the reaction's -d_a F_b (the reaction is
   // K u - f on that DOF, in which this force enters with the opposite sign).
   auto enter = [&](int k, double sx, double sy, double bx, double by) {
     eq10.add(k, sx, sy, sx, sy, bx, by);
-    cons.add(k, sx - (hx[k] ? dx[k] : 0.0), sy - (hx[k] ? dy[k] : 0.0),
-             sx - (hy[k] ? dx[k] : 0.0), sy - (hy[k] ? dy[k] : 0.0), bx, by);
+    cons.add(k, sx - (h.hx[k] ? h.dx[k] : 0.0), sy - (h.hx[k] ? h.dy[k] : 0.0),
+             sx - (h.hy[k] ? h.dx[k] : 0.0), sy - (h.hy[k] ? h.dy[k] : 0.0), bx, by);
   };
   const Material& mat = m.material;
   for (int b = 0; b < nb; ++b) {
@@ -112,13 +141,7 @@ ForceBars force_bars(const Model& m, const Result& r, double E) {
   for (const Anchor& a : m.anchors)
     enter(a.particle, a.x - p.x[a.particle], a.y - p.y[a.particle], std::sqrt(a.K(0, 0)),
           std::sqrt(a.K(1, 1)));
-  std::vector<double> disc(n), tile(n, 1.0);
-  for (int k = 0; k < n; ++k) disc[k] = M_PI * p.r[k] * p.r[k] * m.thickness;
-  f.stress = eq10.finish(disc, E);
-  if (static_cast<int>(m.tiles.area.size()) == n) {  // no tiles, no consistent stress
-    for (int k = 0; k < n; ++k) tile[k] = m.tiles.area[k] * m.thickness;
-    f.consistent = cons.finish(tile, E);
-  }
+  finish_stress(m, eq10, cons, E, f);
   return f;
 }
 
