@@ -109,17 +109,10 @@ struct TwoLevel {
   }
 };
 
-void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
-           const std::vector<Mat3>& dblk, const Eigen::VectorXd& inv_mass, int threads) {
-  const Particles& p = m.particles;
-  const int n = p.size();
-  t.kernel = &kernel;
-  t.threads = threads;
-  t.n = n;
-  t.md.assign(3 * static_cast<size_t>(n), 0.0);
-  for (int d = 0; d < 3 * n; ++d) t.md[d] = inv_mass[d] > 0 ? 1.0 / inv_mass[d] : 0.0;
-
-  // Aggregates: cells of side H holding about kTarget particles.
+// Aggregates: cells of side H holding about kTarget particles; each particle's offset from its
+// aggregate's centroid over H.
+void make_aggregates(TwoLevel& t, const Particles& p) {
+  const int n = t.n;
   const auto [xmin, xmax] = std::minmax_element(p.x.begin(), p.x.end());
   const auto [ymin, ymax] = std::minmax_element(p.y.begin(), p.y.end());
   const double W = *xmax - *xmin, Ht = *ymax - *ymin;
@@ -149,8 +142,12 @@ void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
     t.dx[k] = (p.x[k] - xc[t.agg[k]] / cnt[t.agg[k]]) / H;
     t.dy[k] = (p.y[k] - yc[t.agg[k]] / cnt[t.agg[k]]) / H;
   }
-  // Coarse columns that vanish (every DOF they move held) are left out; aggregates with a
-  // held DOF are "touched": their internal bonds strain under the coarse motions.
+}
+
+// Coarse columns that vanish (every DOF they move held) are left out; aggregates with a
+// held DOF are "touched": their internal bonds strain under the coarse motions. Also M_c.
+std::vector<uint8_t> coarse_columns(TwoLevel& t) {
+  const int n = t.n;
   std::vector<Eigen::Vector3d> colw(t.naggr, Eigen::Vector3d::Zero());
   std::vector<uint8_t> touched(t.naggr, 0);
   t.mc.assign(t.naggr, Mat3::Zero());
@@ -166,16 +163,31 @@ void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
   for (int a = 0; a < t.naggr; ++a)
     for (int q = 0; q < 3; ++q)
       if (colw[a][q] > 0) t.cidx[3 * a + q] = t.nc++;
+  return touched;
+}
 
-  // The coarse stiffness, bond by bond.
+// The coarse stiffness's 3 x 3 blocks over the aggregates: diagonal, and one per pair of
+// aggregates (A < B) a bond joins.
+struct CoarseBlocks {
   std::vector<std::pair<int, int>> pairs;  // aggregate pairs (A < B) joined by a bond
+  std::vector<Mat3> off, diag;
+};
+
+// The coarse stiffness, bond by bond.
+CoarseBlocks coarse_blocks(const TwoLevel& t, const BondKernel& kernel,
+                           const std::vector<uint8_t>& touched) {
+  CoarseBlocks c;
+  std::vector<std::pair<int, int>>& pairs = c.pairs;
   for (int b = 0; b < kernel.size(); ++b) {
     const int A = t.agg[kernel.i[b]], B = t.agg[kernel.j[b]];
     if (A != B) pairs.emplace_back(std::min(A, B), std::max(A, B));
   }
   std::sort(pairs.begin(), pairs.end());
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  std::vector<Mat3> off(pairs.size(), Mat3::Zero()), diag(t.naggr, Mat3::Zero());
+  c.off.assign(pairs.size(), Mat3::Zero());
+  c.diag.assign(t.naggr, Mat3::Zero());
+  std::vector<Mat3>& off = c.off;
+  std::vector<Mat3>& diag = c.diag;
   for (int b = 0; b < kernel.size(); ++b) {
     const int i = kernel.i[b], j = kernel.j[b], A = t.agg[i], B = t.agg[j];
     if (A == B && !touched[A]) continue;  // rigid motion of the aggregate: no strain
@@ -199,6 +211,13 @@ void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
     const Mat3 R = t.rigid(k);
     diag[t.agg[k]] += R.transpose() * Ka * R;
   }
+  return c;
+}
+
+// Block Jacobi: the inverse of each particle's 3 x 3 diagonal block over its free DOFs (zero
+// rows and columns for the held ones).
+void block_jacobi(TwoLevel& t, const std::vector<Mat3>& dblk) {
+  const int n = t.n;
   t.dinv.resize(n);
   for (int k = 0; k < n; ++k) {
     Mat3 D = dblk[k];
@@ -216,7 +235,11 @@ void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
       }
     t.dinv[k] = Di;
   }
-  // K_c's lower triangle (columns ascending with the aggregates).
+}
+
+// K_c's lower triangle (columns ascending with the aggregates), factorised.
+void factor_coarse(TwoLevel& t, const CoarseBlocks& c) {
+  const std::vector<std::pair<int, int>>& pairs = c.pairs;
   std::vector<Eigen::Triplet<double>> tr;
   tr.reserve(9 * (pairs.size() + t.naggr));
   auto put = [&](int A, int B, const Mat3& blk, bool same) {
@@ -227,12 +250,28 @@ void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
         tr.emplace_back(std::max(I, J), std::min(I, J), blk(q, r));
       }
   };
-  for (int a = 0; a < t.naggr; ++a) put(a, a, diag[a], true);
-  for (size_t q = 0; q < pairs.size(); ++q) put(pairs[q].first, pairs[q].second, off[q], false);
+  for (int a = 0; a < t.naggr; ++a) put(a, a, c.diag[a], true);
+  for (size_t q = 0; q < pairs.size(); ++q) put(pairs[q].first, pairs[q].second, c.off[q], false);
   Eigen::SparseMatrix<double> Kc(t.nc, t.nc);
   Kc.setFromTriplets(tr.begin(), tr.end());
   t.coarse = std::make_unique<SpdFactor>(Kc, "spectrum (aggregates' coarse space)");
   t.cr.resize(t.nc);
+}
+
+void build(TwoLevel& t, const Model& m, const BondKernel& kernel,
+           const std::vector<Mat3>& dblk, const Eigen::VectorXd& inv_mass, int threads) {
+  const Particles& p = m.particles;
+  const int n = p.size();
+  t.kernel = &kernel;
+  t.threads = threads;
+  t.n = n;
+  t.md.assign(3 * static_cast<size_t>(n), 0.0);
+  for (int d = 0; d < 3 * n; ++d) t.md[d] = inv_mass[d] > 0 ? 1.0 / inv_mass[d] : 0.0;
+  make_aggregates(t, p);
+  const std::vector<uint8_t> touched = coarse_columns(t);
+  const CoarseBlocks blocks = coarse_blocks(t, kernel, touched);
+  block_jacobi(t, dblk);
+  factor_coarse(t, blocks);
 }
 
 // The coarse problem K_c y = lambda M_c y, lowest pair, by Lanczos on L^T K_c^-1 L
@@ -361,6 +400,80 @@ double omega_max_bound(const BondKernel& kernel, const std::vector<Eigen::Matrix
   return std::sqrt(bound);
 }
 
+namespace {
+
+// The M inner product (M the lumped mass per DOF, 0 on held DOFs).
+struct MassDot {
+  Eigen::Map<const Eigen::VectorXd> md;
+  double operator()(const Eigen::VectorXd& a, const Eigen::VectorXd& b) const {
+    return (a.array() * md.array() * b.array()).sum();
+  }
+};
+
+// LOBPCG's vectors: the iterate x, the previous direction p, the preconditioned residual w, each
+// with its K times; r and kz are work vectors.
+struct Lobpcg {
+  Eigen::VectorXd x, kx, r, w, kw, p, kp, kz;
+};
+
+// One LOBPCG iteration (Knyazev 2001), block size 1: Rayleigh-Ritz over x, the preconditioned
+// residual w = T (K x - theta M x) and the previous direction p, M-orthonormalised. Leaves the
+// new x (M-normal) and p; returns the new Rayleigh quotient.
+double lobpcg_step(const TwoLevel& t, const MassDot& mdot, Lobpcg& L, double theta) {
+  const int N = 3 * t.n;
+  const Eigen::Map<const Eigen::VectorXd>& md = mdot.md;
+  Eigen::VectorXd &x = L.x, &kx = L.kx, &r = L.r, &w = L.w, &kw = L.kw, &p = L.p, &kp = L.kp,
+                  &kz = L.kz;
+  r = kx - theta * (md.array() * x.array()).matrix();
+  t.precondition(r, w, kz);
+  t.apply_k(w.data(), kw.data());
+  std::vector<Eigen::VectorXd*> v{&x, &w}, kv{&kx, &kw};
+  if (p.size() == N) {
+    v.push_back(&p);
+    kv.push_back(&kp);
+  }
+  int kept = 1;  // Gram-Schmidt (twice) in the M inner product; x is already M-normal
+  for (size_t a = 1; a < v.size(); ++a) {
+    const double before = std::sqrt(mdot(*v[a], *v[a]));
+    for (int pass = 0; pass < 2; ++pass)
+      for (int b = 0; b < kept; ++b) {
+        const double h = mdot(*v[b], *v[a]);
+        *v[a] -= h * *v[b];
+        *kv[a] -= h * *kv[b];
+      }
+    const double after = std::sqrt(mdot(*v[a], *v[a]));
+    if (!(after > 1e-10 * before)) continue;  // in the span already: drop it
+    *v[a] /= after;
+    *kv[a] /= after;
+    if (static_cast<int>(a) != kept) {
+      std::swap(*v[kept], *v[a]);
+      std::swap(*kv[kept], *kv[a]);
+    }
+    ++kept;
+  }
+  Eigen::MatrixXd Hm(kept, kept);
+  for (int a = 0; a < kept; ++a)
+    for (int b = 0; b <= a; ++b) Hm(a, b) = Hm(b, a) = 0.5 * (v[a]->dot(*kv[b]) + v[b]->dot(*kv[a]));
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hm);
+  const Eigen::VectorXd c = es.eigenvectors().col(0);
+  Eigen::VectorXd xn = c[0] * x, kxn = c[0] * kx;
+  Eigen::VectorXd pn = Eigen::VectorXd::Zero(N), kpn = Eigen::VectorXd::Zero(N);
+  for (int a = 1; a < kept; ++a) {
+    pn += c[a] * *v[a];
+    kpn += c[a] * *kv[a];
+  }
+  x = xn + pn;
+  kx = kxn + kpn;
+  p = std::move(pn);
+  kp = std::move(kpn);
+  const double nx = std::sqrt(mdot(x, x));
+  x /= nx;
+  kx /= nx;
+  return x.dot(kx);
+}
+
+}  // namespace
+
 OmegaMinEstimate omega_min_two_level(const Model& m, const BondKernel& kernel,
                                      const std::vector<Eigen::Matrix3d>& blocks,
                                      const Eigen::VectorXd& inv_mass, double tol, int threads) {
@@ -370,13 +483,12 @@ OmegaMinEstimate omega_min_two_level(const Model& m, const BondKernel& kernel,
   build(t, m, kernel, blocks, inv_mass, threads);
   est.coarse_rows = t.nc;
   const int N = 3 * t.n;
-  const Eigen::Map<const Eigen::VectorXd> md(t.md.data(), N);
-  auto mdot = [&](const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-    return (a.array() * md.array() * b.array()).sum();
-  };
+  const MassDot mdot{Eigen::Map<const Eigen::VectorXd>(t.md.data(), N)};
   // The start: the coarse space's lowest mode, prolonged (its Rayleigh quotient is the coarse
   // eigenvalue, >= omega_min^2).
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(N), kx(N), r(N), w(N), kw(N), p, kp, kz(N);
+  Lobpcg L{Eigen::VectorXd::Zero(N), Eigen::VectorXd(N), Eigen::VectorXd(N), Eigen::VectorXd(N),
+           Eigen::VectorXd(N), Eigen::VectorXd(), Eigen::VectorXd(), Eigen::VectorXd(N)};
+  Eigen::VectorXd &x = L.x, &kx = L.kx;
   t.prolong_add(coarse_lowest_mode(t), x);
   est.coarse_s = seconds_since(t0);
   const auto t1 = Clock::now();
@@ -390,54 +502,7 @@ OmegaMinEstimate omega_min_two_level(const Model& m, const BondKernel& kernel,
   // at the stop was up to 2.5 e (hexagonal 1.2 x 0.4 m beam at spacing 0.1): hence 10.
   constexpr double kMargin = 10.0;
   for (int it = 1; it <= kMaxIterations; ++it) {
-    // LOBPCG (Knyazev 2001), block size 1: Rayleigh-Ritz over x, the preconditioned residual
-    // w = T (K x - theta M x) and the previous direction p, M-orthonormalised.
-    r = kx - theta * (md.array() * x.array()).matrix();
-    t.precondition(r, w, kz);
-    t.apply_k(w.data(), kw.data());
-    std::vector<Eigen::VectorXd*> v{&x, &w}, kv{&kx, &kw};
-    if (p.size() == N) {
-      v.push_back(&p);
-      kv.push_back(&kp);
-    }
-    int kept = 1;  // Gram-Schmidt (twice) in the M inner product; x is already M-normal
-    for (size_t a = 1; a < v.size(); ++a) {
-      const double before = std::sqrt(mdot(*v[a], *v[a]));
-      for (int pass = 0; pass < 2; ++pass)
-        for (int b = 0; b < kept; ++b) {
-          const double h = mdot(*v[b], *v[a]);
-          *v[a] -= h * *v[b];
-          *kv[a] -= h * *kv[b];
-        }
-      const double after = std::sqrt(mdot(*v[a], *v[a]));
-      if (!(after > 1e-10 * before)) continue;  // in the span already: drop it
-      *v[a] /= after;
-      *kv[a] /= after;
-      if (static_cast<int>(a) != kept) {
-        std::swap(*v[kept], *v[a]);
-        std::swap(*kv[kept], *kv[a]);
-      }
-      ++kept;
-    }
-    Eigen::MatrixXd Hm(kept, kept);
-    for (int a = 0; a < kept; ++a)
-      for (int b = 0; b <= a; ++b) Hm(a, b) = Hm(b, a) = 0.5 * (v[a]->dot(*kv[b]) + v[b]->dot(*kv[a]));
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hm);
-    const Eigen::VectorXd c = es.eigenvectors().col(0);
-    Eigen::VectorXd xn = c[0] * x, kxn = c[0] * kx;
-    Eigen::VectorXd pn = Eigen::VectorXd::Zero(N), kpn = Eigen::VectorXd::Zero(N);
-    for (int a = 1; a < kept; ++a) {
-      pn += c[a] * *v[a];
-      kpn += c[a] * *kv[a];
-    }
-    x = xn + pn;
-    kx = kxn + kpn;
-    p = std::move(pn);
-    kp = std::move(kpn);
-    const double nx = std::sqrt(mdot(x, x));
-    x /= nx;
-    kx /= nx;
-    const double theta_new = x.dot(kx);
+    const double theta_new = lobpcg_step(t, mdot, L, theta);
     // Remaining error from the rate: successive decreases d_k shrinking by q per iteration
     // leave sum_{j>k} d_j = d_k q / (1 - q); q the larger of the last two ratios.
     const double d = theta - theta_new;
