@@ -228,6 +228,73 @@ Pcg pcg(const Csr& A, const Eigen::VectorXd& b, const Preconditioner& M, Done do
   throw SolverError(s.str());
 }
 
+// What the iteration leaves: the solution and its bars (dem/static_amg.h, StaticSolveInfo).
+struct AmgSolution {
+  Eigen::VectorXd x;
+  double eps = 0, change = 0, bar = 0, bar_rotation = 0, dual = 0, energy_norm = 0;
+  int iterations = 0;
+};
+
+// The primal PCG to the tolerance and the point-compliance PCG that bounds the error at the
+// largest displacement; x = 0 and no bars for a system without load.
+AmgSolution iterate(const Csr& A, const Eigen::VectorXd& b, const Preconditioner& M,
+                    double tolerance) {
+  const int n = A.n;
+  AmgSolution s;
+  s.x = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd& x = s.x;
+  if (b.lpNorm<Eigen::Infinity>() > 0) {
+    const Pcg R = pcg(A, b, M,
+                      [tolerance](const Pcg& r) {
+                        return r.eps <= tolerance && std::isfinite(r.change);
+                      },
+                      "primal");
+    x = R.x;
+    s.iterations = R.iterations;
+    s.eps = R.eps;
+    s.change = R.change;
+    s.energy_norm = std::sqrt(R.rho / R.mu_min);  // ||x - x_k||_K, step 1 of the stop rule
+    // The error where the displacement is largest, bounded through the point compliance
+    // C = g^T K^-1 g of that DOF (g its unit vector): |g^T e| <= sqrt(C) ||e||_K (Cauchy-Schwarz
+    // in the energy inner product), with ||e||_K^2 <= rho / mu_min. C from a second, loose PCG
+    // (K w = g): C = g^T w_k + ||w - w_k||_K^2 <= g^T w_k + rho'_k / mu'_min, an upper bound at
+    // any iteration; 1 % on C is enough for an error bar.
+    int at = 0;
+    for (int d = 0; d < n; ++d)
+      if (d % 3 != 2 && std::abs(x[d]) > std::abs(x[at])) at = d;
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
+    g[at] = 1.0;
+    const Pcg W = pcg(A, g, M,
+                      [](const Pcg& r) { return r.rho / r.mu_min <= 1e-2 * r.bx; },
+                      "point compliance");
+    const double C = W.bx + W.rho / W.mu_min;
+    s.dual = W.iterations;
+    const double at_largest = std::sqrt(C) * std::sqrt(R.rho / R.mu_min) / std::abs(x[at]);
+    s.bar = std::max({s.eps, s.change, at_largest});
+    s.bar_rotation = std::max(s.eps, R.change_rotation);
+  }
+  return s;
+}
+
+// The normwise backward error, as the direct solve reports it (model_solve.cc).
+double normwise_backward_error(const Model& m, const Csr& A, const Eigen::VectorXd& b,
+                               const Eigen::VectorXd& x) {
+  const int n = A.n;
+  Eigen::VectorXd r(n);
+  A.apply(x, r);
+  r = b - r;
+  double row_abs = 0, rn = 0;
+  for (int i = 0; i < n; ++i) {
+    if (m.held[i]) continue;
+    double s = 0;
+    for (int k = A.ptr[i]; k < A.ptr[i + 1]; ++k) s += std::abs(A.val[k]);
+    row_abs = std::max(row_abs, s);
+    rn = std::max(rn, std::abs(r[i]));
+  }
+  const double denom = row_abs * x.lpNorm<Eigen::Infinity>() + b.lpNorm<Eigen::Infinity>();
+  return denom > 0 ? rn / denom : 0.0;
+}
+
 }  // namespace
 
 bool amg_loaded() { return g_api != nullptr; }
@@ -250,72 +317,29 @@ Eigen::VectorXd solve_static_amg(const Model& m, StaticSolveInfo* info, double t
   if (!M.h) throw SolverError(std::string("static solve (amg): Trilinos ML: ") + err);
   const auto t1 = std::chrono::steady_clock::now();
 
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
-  double eps = 0, change = 0, bar = 0, bar_rotation = 0, dual = 0, energy_norm = 0;
-  int iterations = 0;
-  if (b.lpNorm<Eigen::Infinity>() > 0) {
-    const Pcg R = pcg(A, b, M,
-                      [tolerance](const Pcg& r) {
-                        return r.eps <= tolerance && std::isfinite(r.change);
-                      },
-                      "primal");
-    x = R.x;
-    iterations = R.iterations;
-    eps = R.eps;
-    change = R.change;
-    energy_norm = std::sqrt(R.rho / R.mu_min);  // ||x - x_k||_K, step 1 of the stop rule
-    // The error where the displacement is largest, bounded through the point compliance
-    // C = g^T K^-1 g of that DOF (g its unit vector): |g^T e| <= sqrt(C) ||e||_K (Cauchy-Schwarz
-    // in the energy inner product), with ||e||_K^2 <= rho / mu_min. C from a second, loose PCG
-    // (K w = g): C = g^T w_k + ||w - w_k||_K^2 <= g^T w_k + rho'_k / mu'_min, an upper bound at
-    // any iteration; 1 % on C is enough for an error bar.
-    int at = 0;
-    for (int d = 0; d < n; ++d)
-      if (d % 3 != 2 && std::abs(x[d]) > std::abs(x[at])) at = d;
-    Eigen::VectorXd g = Eigen::VectorXd::Zero(n);
-    g[at] = 1.0;
-    const Pcg W = pcg(A, g, M,
-                      [](const Pcg& r) { return r.rho / r.mu_min <= 1e-2 * r.bx; },
-                      "point compliance");
-    const double C = W.bx + W.rho / W.mu_min;
-    dual = W.iterations;
-    const double at_largest = std::sqrt(C) * std::sqrt(R.rho / R.mu_min) / std::abs(x[at]);
-    bar = std::max({eps, change, at_largest});
-    bar_rotation = std::max(eps, R.change_rotation);
-  }
+  AmgSolution s = iterate(A, b, M, tolerance);
+  Eigen::VectorXd& x = s.x;
   const auto t2 = std::chrono::steady_clock::now();
   for (int d = 0; d < n; ++d)
     if (m.held[d]) x[d] = 0.0;
 
-  // The normwise backward error, as the direct solve reports it (model_solve.cc).
-  Eigen::VectorXd r(n);
-  A.apply(x, r);
-  r = b - r;
-  double row_abs = 0, rn = 0;
-  for (int i = 0; i < n; ++i) {
-    if (m.held[i]) continue;
-    double s = 0;
-    for (int k = A.ptr[i]; k < A.ptr[i + 1]; ++k) s += std::abs(A.val[k]);
-    row_abs = std::max(row_abs, s);
-    rn = std::max(rn, std::abs(r[i]));
-  }
-  const double denom = row_abs * x.lpNorm<Eigen::Infinity>() + b.lpNorm<Eigen::Infinity>();
+  const double eta = normwise_backward_error(m, A, b, x);
   if (!x.allFinite())
     throw SolverError("static solve (amg): the iteration produced non-finite displacements");
   if (info) {
-    info->backward_error = denom > 0 ? rn / denom : 0.0;
+    info->backward_error = eta;
     info->refinement_change = NAN;  // no refinement step: the iteration's bar below
-    info->iterations = iterations;
-    info->dual_iterations = static_cast<int>(dual);
+    info->iterations = s.iterations;
+    info->dual_iterations = static_cast<int>(s.dual);
     info->levels = M.a->levels(M.h);
-    info->energy_error = eps;
-    info->iterative_error = bar;
-    info->rotation_error = bar_rotation;
-    info->energy_norm_error = energy_norm;
+    info->energy_error = s.eps;
+    info->iterative_error = s.bar;
+    info->rotation_error = s.bar_rotation;
+    info->energy_norm_error = s.energy_norm;
     info->setup_s = std::chrono::duration<double>(t1 - t0).count();
     info->iterate_s = std::chrono::duration<double>(t2 - t1).count();
   }
-  return x;
+  return std::move(s.x);
 }
 
 }  // namespace bbm::dem
