@@ -31,9 +31,72 @@ std::vector<double> levels(const Particles& p, bool along_y) {
 }
 }  // namespace
 
+namespace {
+
+// The Poisson ratio the paper's calibration rests on: its axial column and fixed beam are both
+// E = 30 GPa, nu = 0.25 (PAPER_NOTES.md, sections 3 and 4).
+constexpr double kPaperPoisson = 0.25;
+
+// Timoshenko's shear deflection over the bending one, delta_s / delta_b = c (E / G) (h / L)^2
+// / kappa, kappa = 5/6, with c from the closed forms of cases/analytic.h: clamped both ends
+// under a uniform load 384 / (8 * 12) = 4; a cantilever under an end load 3 / 12 = 1/4; simply
+// supported under a midspan load 48 / (4 * 12) = 1 (under a uniform load 0.8: the point load is
+// the larger). A scene without such a form is an upper estimate ("up to"): a cantilever (one
+// end edge clamped, nothing else held) the larger of its end load's 1/4 and a uniform load's
+// 8 / (2 * 12) = 1/3; any other body the largest, 4. An axial column has none (E's alone).
+double shear_coefficient(const Scene& s, bool& estimate) {
+  estimate = false;
+  switch (s.analytic) {
+    case AnalyticKind::axial: return 0.0;
+    case AnalyticKind::fixed_beam_uniform: return 4.0;
+    case AnalyticKind::cantilever_end_load: return 0.25;
+    case AnalyticKind::simply_supported: return 1.0;
+    default: break;
+  }
+  estimate = true;
+  const SupportKind l = s.support(Edge::left), r = s.support(Edge::right);
+  const bool cantilever = (l == SupportKind::fixed) != (r == SupportKind::fixed) &&
+                          (l == SupportKind::none || r == SupportKind::none) &&
+                          s.support(Edge::top) == SupportKind::none &&
+                          s.support(Edge::bottom) == SupportKind::none && s.bearings.empty();
+  return cantilever ? 1.0 / 3.0 : 4.0;
+}
+
+// Plane stress under paper and column: the bonds come from E (and lambda) alone, so the DEM's
+// answer is the same at any nu; the continuum's shear stiffness G = E / (2 (1 + nu)) is not. A
+// deflection is delta_b + delta_s with delta_s proportional to 1 + nu, so against the paper's
+// nu = 0.25 it moves by s ((1 + nu) / 1.25 - 1), s = delta_s / (delta_b + delta_s) at 0.25:
+// first order in the change, exact for Timoshenko's beams.
+std::vector<std::string> poisson_warnings(const Scene& s) {
+  const double nu = s.material.poisson;
+  bool estimate = false;
+  const double c = shear_coefficient(s, estimate);
+  const double span = std::max(s.geometry.width, s.geometry.height);
+  const double depth = std::min(s.geometry.width, s.geometry.height);
+  const double e_over_g = 2.0 * (1.0 + kPaperPoisson), kappa = 5.0 / 6.0;
+  const double r = c * e_over_g * (depth / span) * (depth / span) / kappa;
+  const double share = r / (1.0 + r);
+  const double effect = share * ((1.0 + nu) / (1.0 + kPaperPoisson) - 1.0);
+  if (std::abs(effect) <= 0.01) return {};
+  return {"dem.calibration = \"" + std::string(calibration_name(s.dem.calibration)) +
+          "\" sets the bonds from E alone, calibrated at nu = 0.25 (the paper's column and "
+          "beam), and does not see material.poisson = " + num(nu) + ": the continuum's shear "
+          "stiffness G = E / (2 (1 + nu)) is " + num(1.25 / (1.0 + nu), 4) + " times the nu = "
+          "0.25 one, and with " + (estimate ? "up to " : "about ") + num(100 * share, 2) +
+          " % of this scene's deflection from shear (Timoshenko, L/h = " + num(span / depth, 3) +
+          ") the continuum's deflection is " + (estimate ? "up to " : "about ") +
+          num(100 * std::abs(effect), 2) + " % " + (effect > 0 ? "larger" : "smaller") +
+          " than at nu = 0.25, a difference the DEM cannot follow; dem.calibration = "
+          "\"lattice\" or \"section\" matches E and G"};
+}
+
+}  // namespace
+
 std::vector<std::string> plane_warnings(const Scene& s) {
   const CalibrationPolicy c = s.dem.calibration;
-  if (!s.fem.plane_strain) return {};
+  if (!s.fem.plane_strain)
+    return c == CalibrationPolicy::paper || c == CalibrationPolicy::column ? poisson_warnings(s)
+                                                                           : std::vector<std::string>{};
   const double nu_s = s.material.poisson / (1.0 - s.material.poisson);  // nu' of the plane
   if (c == CalibrationPolicy::lattice || c == CalibrationPolicy::section) {
     // The square packings match E' and G, never nu' (their nu_xy is 0, or at most 0.22): where

@@ -23,6 +23,8 @@ std::vector<std::string> warnings(const Scene& s, const Model& m, double lambda)
 
 // fem.plane = "strain" under a policy that calibrates on E alone (paper, column) where the
 // plane changes the continuum's bending stiffness by more than 1 %: the factor 1 / (1 - nu^2);
+// in plane stress under those policies, a material.poisson whose shear stiffness moves the
+// continuum's deflection more than 1 % from the paper's nu = 0.25 (Timoshenko's shear share);
 // under lattice and section, a square packing where the plane's nu' = nu / (1 - nu) exceeds 1/2
 // (it matches E' and G, not nu': the measured deflection error).
 std::vector<std::string> plane_warnings(const Scene& s);

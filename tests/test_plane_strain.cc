@@ -124,3 +124,67 @@ TEST(PlaneStrain, DeflectionWithinTwoPercentWhereTheMatchHolds) {
 
 }  // namespace
 }  // namespace bbm
+
+namespace bbm {
+namespace {
+
+// The same beam in plane stress, clamped both ends, L/h = span / 0.5, under a policy.
+Scene stress_beam(double nu, double span, const std::string& policy, bool with_form = true) {
+  Scene s = load_scene(std::string(BBM_SOURCE_DIR) + "/tests/scenes/plane_strain_fixed_beam.toml",
+                       {parse_override("material.poisson=" + std::to_string(nu)),
+                        parse_override("geometry.width=" + std::to_string(span)),
+                        parse_override("fem.plane=\"stress\""),
+                        parse_override("dem.calibration=\"" + policy + "\""),
+                        parse_override("dem.lambda=0.715")});
+  if (with_form) s.analytic = AnalyticKind::fixed_beam_uniform;
+  return s;
+}
+
+}  // namespace
+
+// paper and column do not see nu: in plane stress it moves the continuum's deflection through
+// G = E / (2 (1 + nu)) alone. By hand, Timoshenko clamped both ends under q: delta_s / delta_b =
+// (q L^2 / (8 kappa G A)) / (q L^4 / (384 E I)) = 4 (E / G) (h / L)^2 / kappa. At L/h = 2 and
+// the paper's nu = 0.25 (E / G = 2.5): 4 * 2.5 / 4 / (5/6) = 3, a shear share of 3/4; nu = 0.45
+// scales delta_s by 1.45 / 1.25 = 1.16, so the deflection by 1 + 0.75 * 0.16 = 1.12: "about
+// 12 %". At L/h = 6 and nu = 0.22 the share is 1/4 and the change 0.25 * 0.024 = 0.6 %: silent.
+// Without a closed form the largest coefficient (4) gives an upper estimate: "up to 12 %"; a
+// cantilever without one takes a uniform load's 8 / (2 * 12) = 1/3 (the larger of its cases):
+// at L/h = 2, r = (1/3) 2.5 / 4 / (5/6) = 1/4, a share of 1/5, 0.2 * 0.16 = "up to 3.2 %".
+TEST(PlaneStress, PaperAndColumnWarnWhereNuMovesTheContinuum) {
+  const auto w = [](const Scene& s) { return dem::plane_warnings(s); };
+  EXPECT_TRUE(has_warning(w(stress_beam(0.45, 1.0, "paper")), "about 12 % larger"));
+  EXPECT_TRUE(has_warning(w(stress_beam(0.45, 1.0, "paper")), "about 75 % of this scene"));
+  EXPECT_TRUE(has_warning(w(stress_beam(0.45, 1.0, "paper", false)), "up to 12 % larger"));
+  EXPECT_TRUE(has_warning(w(stress_beam(0.05, 1.0, "paper")), "about 12 % smaller"));
+  Scene cantilever = stress_beam(0.45, 1.0, "paper", false);
+  cantilever.supports[static_cast<int>(Edge::right)] = SupportKind::none;
+  EXPECT_TRUE(has_warning(w(cantilever), "up to 3.2 % larger"));
+  EXPECT_TRUE(w(stress_beam(0.22, 3.0, "paper")).empty());
+  EXPECT_TRUE(w(stress_beam(0.25, 1.0, "paper")).empty());
+  EXPECT_TRUE(w(stress_beam(0.45, 1.0, "section")).empty());  // matches E and G
+}
+
+// The warning's figure is the continuum's own: the converged FEM deflection of the L/h = 2 beam
+// at nu = 0.45 over that at nu = 0.25. Plane elasticity is not Timoshenko's beam (the clamped
+// faces restrain the Poisson contraction, the load spreads through a deep section), so the
+// measured change is held to the estimate's size, 12 %, within a third of it: the estimate
+// names the effect's size, not its third digit.
+TEST(PlaneStress, TheWarnedChangeIsTheContinuumsOwn) {
+  compare::CompareOptions o;
+  o.run_dem = false;
+  double uy[2];
+  int k = 0;
+  for (double nu : {0.25, 0.45}) {
+    Scene s = stress_beam(nu, 1.0, "paper");
+    s.fem.tolerance = 1e-3;
+    const compare::CaseComparison c = compare::compare_case(s, s.dem.lambda(), o);
+    ASSERT_TRUE(c.fem.metrics.count("uy_mid_mm"));
+    uy[k++] = c.fem.metrics.at("uy_mid_mm").value;
+  }
+  const double change = uy[1] / uy[0] - 1.0;
+  EXPECT_GT(change, 0.12 * 2.0 / 3.0) << change;
+  EXPECT_LT(change, 0.12 * 4.0 / 3.0) << change;
+}
+
+}  // namespace bbm
