@@ -94,7 +94,9 @@ find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
 add_library(bbm_fem_field STATIC fem_reference/sampler.cc fem_reference/convergence.cc
   fem_reference/corners.cc fem_reference/questions.cc fem_reference/cache.cc)
 target_link_libraries(bbm_fem_field PUBLIC bbm_scene Eigen3::Eigen)
-add_library(bbm_fem SHARED fem_reference/plane_elasticity.cc fem_reference/bearings.cc
+add_library(bbm_fem SHARED fem_reference/plane_elasticity.cc
+  fem_reference/plane_elasticity_assembly.cc fem_reference/plane_elasticity_solve.cc
+  fem_reference/plane_elasticity_output.cc fem_reference/manufactured.cc fem_reference/bearings.cc
   fem_reference/study.cc fem_reference/entry.cc)
 set_target_properties(bbm_fem PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 target_include_directories(bbm_fem SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})

@@ -1,6 +1,6 @@
 // Bearings ([[supports.bearing]]) in the FEM as constraint lines, from plain data (no deal.II):
-// plane_elasticity.cc lists the boundary DOFs of the edges that carry a bearing, this turns
-// them into lines u_slave = sum_m c_m u_m (an empty sum holds the DOF at zero).
+// plane_elasticity_assembly.cc lists the boundary DOFs of the edges that carry a bearing, this
+// turns them into lines u_slave = sum_m c_m u_m (an empty sum holds the DOF at zero).
 //  - a point: the DOFs at the vertex there (the mesh has one, cases/supports.h) of the held
 //    components;
 //  - a fixed plate: both components of every DOF on the stretch;

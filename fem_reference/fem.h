@@ -1,12 +1,12 @@
 // The FEM reference: plane elasticity with deal.II 9.4 on the scene's rectangle.
 //
-// This header is plain C++: deal.II lives only in plane_elasticity.cc (a deal.II translation
-// unit costs ~30 s to compile). The solve hands back a CellField: for every active cell (an
-// axis-aligned rectangle, since the mesh is a refined subdivided rectangle) the displacement and
-// stress at the (p+1)^2 Gauss points. For Q_p elements on rectangles both u and sigma lie in
-// Q_p (d/dx of Q_p is in P_{p-1} x P_p), so Lagrange interpolation through those points
-// reproduces the FE fields exactly: every later question (point values, averages over a disc,
-// section resultants, extremes) is answered from the CellField without deal.II.
+// This header is plain C++: deal.II lives only in plane_elasticity*.cc and manufactured.cc (a
+// deal.II translation unit costs ~30 s to compile). The solve hands back a CellField: for every
+// active cell (an axis-aligned rectangle, since the mesh is a refined subdivided rectangle) the
+// displacement and stress at the (p+1)^2 Gauss points. For Q_p elements on rectangles both u and
+// sigma lie in Q_p (d/dx of Q_p is in P_{p-1} x P_p), so Lagrange interpolation through those
+// points reproduces the FE fields exactly: every later question (point values, averages over a
+// disc, section resultants, extremes) is answered from the CellField without deal.II.
 #pragma once
 
 #include <array>

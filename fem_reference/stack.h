@@ -1,7 +1,7 @@
 // The FEM stack (deal.II, Trilinos, PETSc, p4est, MPI: about 160 MiB of shared libraries) as the
 // CLI reaches it: loaded on first use, never at start-up.
 //
-// libbbm_fem.so (fem_reference/plane_elasticity.cc, study.cc, bearings.cc) is dlopen()ed by the
+// libbbm_fem.so (fem_reference/plane_elasticity*.cc, study.cc, bearings.cc) is dlopen()ed by the
 // first call that needs a FEM solve; `bbm run --only dem`, `calibrate`, `help` and `--version`
 // never load it (tests/test_cli.cc, Cli.DemOnlyRunLoadsNoFemStack, reads /proc/self/maps of a
 // child). Under mpirun MPI starts with the first FEM solve, not before: a DEM-only command under
