@@ -9,8 +9,8 @@
 //    cond(K) eps relative: K is assembled in floating point (entries off by about eps |K|) and that
 //    perturbation moves x by up to cond(K) eps whichever solver factors it (CHOLMOD and UMFPACK
 //    agree to 2e-6 on the L/h = 200 beam while both miss its exact statics by 5e-5). cond(K) is
-//    estimated per level (plane_elasticity.cc); it grows about fourfold per level and with the
-//    slenderness: 1e-7 at the cantilever's level 5, 3e-3 at level 4 of an L/h = 200 beam. As a
+//    estimated per level (plane_elasticity_solve.cc); it grows about fourfold per level and with
+//    the slenderness: 1e-7 at the cantilever's level 5, 3e-3 at level 4 of an L/h = 200 beam. As a
 //    bound it is pessimistic (the exact resultants of those runs were off by 30-100 times less), so
 //    it is used as it is: the floor is the largest cond(K) eps of the last three levels (at least
 //    1e-12) times the unit's scale (the largest value of that unit in the study), and it is the
@@ -149,233 +149,336 @@ std::array<double, 2> admissible_orders(MetricKind k, int degree, double lambda)
   return {lo - kOrderMargin, 2 * m + kOrderMargin};
 }
 
-ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
-  ConvergedMetric m;
-  m.kind = in.kind;
-  const size_t n = in.values.size();
+namespace {
+
+// The smallest known Williams exponent of the scene's corners, and whether one is unknown.
+struct CornerExponent {
   double lambda = INFINITY;
-  bool unknown_corner = false;  // rule 5 (std::min would drop a NaN silently)
-  for (const Corner& c : in.corners) {
-    if (std::isnan(c.lambda)) unknown_corner = true;
-    else lambda = std::min(lambda, c.lambda);
+  bool unknown = false;  // rule 5 (std::min would drop a NaN silently)
+};
+
+CornerExponent corner_exponent(const std::vector<Corner>& corners) {
+  CornerExponent e;
+  for (const Corner& c : corners) {
+    if (std::isnan(c.lambda)) e.unknown = true;
+    else e.lambda = std::min(e.lambda, c.lambda);
   }
-  const bool stress = in.kind == MetricKind::point_stress ||
-                      in.kind == MetricKind::stress_average ||
-                      in.kind == MetricKind::stress_extreme;
-  m.admissible = unknown_corner && stress ? std::array<double, 2>{NAN, NAN}
-                                          : admissible_orders(in.kind, in.degree, lambda);
-  auto h_at = [&](size_t k) { return k < in.h.size() ? in.h[k] : std::pow(0.5, in.levels[k]); };
-  for (size_t k = 0; k < n; ++k) {
+  return e;
+}
+
+bool is_stress(MetricKind k) {
+  return k == MetricKind::point_stress || k == MetricKind::stress_average ||
+         k == MetricKind::stress_extreme;
+}
+
+double h_at(const ConvergenceInput& in, size_t k) {
+  return k < in.h.size() ? in.h[k] : std::pow(0.5, in.levels[k]);
+}
+
+// One row per level: its value, the change from the level before and the observed order.
+std::vector<ConvergenceRow> level_rows(const ConvergenceInput& in) {
+  std::vector<ConvergenceRow> rows;
+  for (size_t k = 0; k < in.values.size(); ++k) {
     ConvergenceRow row;
     row.level = k < in.levels.size() ? in.levels[k] : static_cast<int>(k);
     row.dofs = k < in.dofs.size() ? in.dofs[k] : 0;
-    row.h = h_at(k);
+    row.h = h_at(in, k);
     row.value = in.values[k];
     if (k < in.where.size()) row.where = in.where[k];
     if (k >= 1) row.change = in.values[k] - in.values[k - 1];
     if (k >= 2) {
-      const double d1 = std::abs(m.rows[k - 1].change), d2 = std::abs(row.change);
-      const double rho = h_at(k - 1) / h_at(k);
+      const double d1 = std::abs(rows[k - 1].change), d2 = std::abs(row.change);
+      const double rho = h_at(in, k - 1) / h_at(in, k);
       if (d1 > 0 && d2 > 0 && rho > 1.05) row.order = std::log(d1 / d2) / std::log(rho);
     }
-    m.rows.push_back(row);
+    rows.push_back(row);
   }
-  Verdict& v = m.verdict;
-  if (n == 0) {
-    v = Verdict::with_reason(Status::undetermined, "no level solved");
-    return m;
-  }
-  m.value = in.values.back();
-  m.order = m.rows.back().order;
-  v.location = m.rows.back().where;
-  const Location where = v.location;
-  auto undetermined = [&](const std::string& why) {
-    v = Verdict::with_reason(Status::undetermined, why);
-    v.location = where;
-  };
-  for (double x : in.values)
-    if (!std::isfinite(x)) {
-      undetermined("a level gave a value that is not finite");
-      return m;
-    }
-  if (n < 3) {
-    undetermined(n == 1 ? "one level: no change to judge (three levels needed)"
-                        : "two levels: one change and no order (three levels needed)");
-    return m;
-  }
+  return rows;
+}
+
+// What the rules read: the input, the corners and the last changes (three levels at least).
+struct Evidence {
+  Evidence(const ConvergenceInput& in_, CornerExponent corner_) : in(in_), corner(corner_) {}
+  const ConvergenceInput& in;
+  CornerExponent corner;
+  size_t n = 0;           // levels
+  double d1 = 0, d2 = 0;  // the last two changes
+  double noise = 0;       // the largest cond(K) eps of the last three levels (rule 1)
+  double floor = 0;       // the round-off: noise times the unit's scale
+  double allowed = 0;     // what fem.tolerance allows (rule 4)
+  std::string kind;
+  bool one_sign = false, grows = false;
+};
+
+Evidence evidence(const ConvergedMetric& m, const ConvergenceInput& in, CornerExponent corner) {
+  Evidence e(in, corner);
+  const size_t n = e.n = in.values.size();
   const double scale = std::max(std::abs(m.value), in.scale);
-  const double d1 = m.rows[n - 2].change, d2 = m.rows[n - 1].change;
+  e.d1 = m.rows[n - 2].change;
+  e.d2 = m.rows[n - 1].change;
   double noise = kNoiseMin;
   for (size_t k = n - 3; k < n; ++k)
     noise = std::max(noise, k < in.noise.size() && std::isfinite(in.noise[k])
                                 ? in.noise[k]
                                 : kNoiseUnknown);
-  const double floor = noise * scale;
-  const double allowed = in.tolerance * std::max(std::abs(m.value), kFloor * scale);
-  if (std::abs(d1) <= floor && std::abs(d2) <= floor) {
-    m.bound = floor;
-    const std::string why = "the last changes (" + num(d1, 2) + ", " + num(d2, 2) +
-                            ") are below the round-off the solves leave (cond(K) eps = " +
-                            num(noise, 2) + " relative, " + num(floor, 2) + ")";
-    if (floor <= allowed) {
-      // Converged, not exact: the discretisation error is only hidden below the floor (a
-      // slender beam's floor is 2e-5 relative), so the floor is the bound, never "exact".
-      v = Verdict::converged_within(floor);
-      v.location = where;
-      m.extrapolated = m.value;
-      v.reason = why + ": no mesh dependence shows above it (converged to round-off)";
-    } else {
-      undetermined("");
-      v.status = Status::not_converged;
-      v.reason = why + ", which is above fem.tolerance " + num(in.tolerance, 2) +
-                 ": finer levels add round-off (an ill-conditioned, slender body)";
-    }
-    return m;
-  }
-  const std::string kind = kind_name(in.kind);
-  if (unknown_corner && stress) {
-    undetermined("the scene's corner exponent is unknown (an orthotropic material.stiffness: "
-                 "the Williams exponents are the isotropic material's), and a " + kind +
-                 "'s rate depends on it: no bound (changes " + num(d1) + ", " + num(d2) + ")");
-    return m;
-  }
-  const bool one_sign = (d1 > 0) == (d2 > 0) && d1 != 0 && d2 != 0;
-  const bool grows = one_sign && std::abs(d2) > std::abs(d1) && (d2 > 0) == (m.value > 0);
+  e.noise = noise;
+  e.floor = noise * scale;
+  e.allowed = in.tolerance * std::max(std::abs(m.value), kFloor * scale);
+  e.kind = kind_name(in.kind);
+  const double d1 = e.d1, d2 = e.d2;
+  e.one_sign = (d1 > 0) == (d2 > 0) && d1 != 0 && d2 != 0;
+  e.grows = e.one_sign && std::abs(d2) > std::abs(d1) && (d2 > 0) == (m.value > 0);
+  return e;
+}
 
-  if (in.kind == MetricKind::stress_extreme && grows) {
-    if (!std::isfinite(lambda)) {
-      undetermined("grows under refinement (changes " + num(d1) + ", " + num(d2) +
-                   "), but the scene has no singular corner to explain it");
-      return m;
-    }
-    const double expected = lambda - 1.0;
-    v.expected_exponent = expected;
-    if (n < 4) {
-      undetermined("grows under refinement; " + std::to_string(n) +
-                   " levels are too few to test for a singularity (four needed: two exponents "
-                   "to compare with the corner's " + num(expected) + ")");
-      v.expected_exponent = expected;
-      return m;
-    }
-    // The exponent of growth, from the changes (a constant part of the value cancels).
-    const double e1 = m.rows[n - 2].order, e2 = m.rows[n - 1].order;
-    const double d0 = m.rows[n - 3].change;
-    const bool three_signs = (d0 > 0) == (d1 > 0) && d0 != 0;
-    double nearest = INFINITY;
-    const Corner* corner = nullptr;
-    bool near_both = true, located = true;
-    for (size_t k = n - 2; k < n; ++k) {
-      const Location& w = m.rows[k].where;
-      located = located && w.known();
-      double best = INFINITY;
-      for (const Corner& c : in.corners) {
-        const double d = w.known() ? std::hypot(w.x - c.x, w.y - c.y) : INFINITY;
-        if (d < best) {
-          best = d;
-          if (k == n - 1) corner = &c;
-        }
+// No estimate, with the reason, at where the finest value sits.
+void undetermined(ConvergedMetric& m, const std::string& why) {
+  m.verdict = Verdict::with_reason(Status::undetermined, why);
+  m.verdict.location = m.rows.back().where;
+}
+
+// Rule 1: both changes at round-off. False when they are not.
+bool judge_round_off(ConvergedMetric& m, const Evidence& e) {
+  const double d1 = e.d1, d2 = e.d2, floor = e.floor;
+  if (!(std::abs(d1) <= floor && std::abs(d2) <= floor)) return false;
+  Verdict& v = m.verdict;
+  m.bound = floor;
+  const std::string why = "the last changes (" + num(d1, 2) + ", " + num(d2, 2) +
+                          ") are below the round-off the solves leave (cond(K) eps = " +
+                          num(e.noise, 2) + " relative, " + num(floor, 2) + ")";
+  if (floor <= e.allowed) {
+    // Converged, not exact: the discretisation error is only hidden below the floor (a
+    // slender beam's floor is 2e-5 relative), so the floor is the bound, never "exact".
+    v = Verdict::converged_within(floor);
+    v.location = m.rows.back().where;
+    m.extrapolated = m.value;
+    v.reason = why + ": no mesh dependence shows above it (converged to round-off)";
+  } else {
+    undetermined(m, "");
+    v.status = Status::not_converged;
+    v.reason = why + ", which is above fem.tolerance " + num(e.in.tolerance, 2) +
+               ": finer levels add round-off (an ill-conditioned, slender body)";
+  }
+  return true;
+}
+
+// Where the extreme sat at the last two levels, against the scene's corners (rule 2).
+struct CornerReach {
+  double nearest = INFINITY;       // the finest level's distance to its nearest corner
+  const Corner* corner = nullptr;  // that corner
+  bool near_both = true;           // within kCornerReach local cell sizes at both levels
+  bool located = true;             // both locations known
+};
+
+CornerReach corner_reach(const ConvergedMetric& m, const std::vector<Corner>& corners,
+                         size_t n) {
+  CornerReach r;
+  for (size_t k = n - 2; k < n; ++k) {
+    const Location& w = m.rows[k].where;
+    r.located = r.located && w.known();
+    double best = INFINITY;
+    for (const Corner& c : corners) {
+      const double d = w.known() ? std::hypot(w.x - c.x, w.y - c.y) : INFINITY;
+      if (d < best) {
+        best = d;
+        if (k == n - 1) r.corner = &c;
       }
-      if (k == n - 1) nearest = best;
-      if (!(best <= kCornerReach * m.rows[k].h)) near_both = false;
     }
-    const bool match = std::abs(e1 - expected) <= kExponentTolerance &&
-                       std::abs(e2 - expected) <= kExponentTolerance;
-    std::string evidence = "grows as h^" + num(e2) + " (before h^" + num(e1) +
-                           "); the strongest singular point (corner or plate end) gives h^" + num(expected) +
-                           " (Williams lambda = " + num(lambda, 4) + ")";
-    if (match && near_both && three_signs && corner) {
-      v.status = Status::singular;
-      v.observed_exponent = e2;
-      v.reason = evidence + ", and the extreme sits at the corner (" + num(corner->x) + ", " +
-                 num(corner->y) + ") or next to it (" + num(nearest / m.rows[n - 1].h, 2) +
-                 " cell sizes away)";
-      return m;
-    }
-    undetermined(evidence + (match ? "" : ": the exponents do not agree within 0.15") +
-                 (near_both ? ""
-                  : located ? "; the extreme does not sit next to a singular corner"
-                            : "; where the extreme sits is not known") +
-                 (three_signs ? "" : "; the changes changed sign"));
-    v.observed_exponent = e2;
-    v.expected_exponent = expected;
-    return m;
+    if (k == n - 1) r.nearest = best;
+    if (!(best <= kCornerReach * m.rows[k].h)) r.near_both = false;
   }
+  return r;
+}
 
-  const std::string range = range_text(m.admissible);
-  const std::string what = " for a " + kind + " (Q" + std::to_string(in.degree) +
-                           (std::isfinite(lambda) ? ", corner lambda " + num(lambda) : "") +
-                           (unknown_corner ? ", corner exponent unknown: the degree's rates" : "") +
-                           ")";
-  if (!one_sign) {
-    undetermined("the last two changes alternate in sign (" + num(d1) + ", " + num(d2) +
-                 "): not in a monotone asymptotic range");
-    return m;
+// Rule 2: a stress extreme that grows is singular, or undetermined.
+void judge_growth(ConvergedMetric& m, const Evidence& e) {
+  const size_t n = e.n;
+  const double lambda = e.corner.lambda, d1 = e.d1, d2 = e.d2;
+  Verdict& v = m.verdict;
+  if (!std::isfinite(lambda)) {
+    undetermined(m, "grows under refinement (changes " + num(d1) + ", " + num(d2) +
+                        "), but the scene has no singular corner to explain it");
+    return;
   }
-  if (!(std::abs(d2) < std::abs(d1))) {
-    undetermined("the changes do not shrink (" + num(d1) + ", " + num(d2) + ")" +
-                 (in.kind == MetricKind::stress_extreme ? "" : "; a " + kind + " is never singular"));
-    return m;
+  const double expected = lambda - 1.0;
+  v.expected_exponent = expected;
+  if (n < 4) {
+    undetermined(m, "grows under refinement; " + std::to_string(n) +
+                        " levels are too few to test for a singularity (four needed: two "
+                        "exponents to compare with the corner's " + num(expected) + ")");
+    v.expected_exponent = expected;
+    return;
   }
-  const double p = m.order;
-  if (!(m.admissible[0] > 0)) {
-    // A point support or load (lambda = 0): the value next to it diverges like ln h, so no
-    // observed order bounds the error.
-    undetermined("the scene has a point support (Flamant: lambda = 0), where a " + kind +
-                 " has no convergence rate to bound its error with");
-    return m;
+  // The exponent of growth, from the changes (a constant part of the value cancels).
+  const double e1 = m.rows[n - 2].order, e2 = m.rows[n - 1].order;
+  const double d0 = m.rows[n - 3].change;
+  const bool three_signs = (d0 > 0) == (d1 > 0) && d0 != 0;
+  const CornerReach r = corner_reach(m, e.in.corners, n);
+  const bool match = std::abs(e1 - expected) <= kExponentTolerance &&
+                     std::abs(e2 - expected) <= kExponentTolerance;
+  std::string evidence = "grows as h^" + num(e2) + " (before h^" + num(e1) +
+                         "); the strongest singular point (corner or plate end) gives h^" + num(expected) +
+                         " (Williams lambda = " + num(lambda, 4) + ")";
+  if (match && r.near_both && three_signs && r.corner) {
+    v.status = Status::singular;
+    v.observed_exponent = e2;
+    v.reason = evidence + ", and the extreme sits at the corner (" + num(r.corner->x) + ", " +
+               num(r.corner->y) + ") or next to it (" + num(r.nearest / m.rows[n - 1].h, 2) +
+               " cell sizes away)";
+    return;
   }
-  if (!(p >= m.admissible[0])) {
-    undetermined("observed order " + num(p) + " below the admissible " + range + what +
-                 ": pre-asymptotic or locking");
-    return m;
-  }
-  // Rule 3b: faster than the element allows once asymptotic. Only a sequence is believed, not
-  // one small change: the last three changes keep one sign and both ratios shrink at least at
-  // the slowest admissible order; then the slowest order's tail bounds the rest.
-  const bool fast = !(p <= m.admissible[1]);
-  if (fast) {
-    const double d0 = n >= 4 ? m.rows[n - 3].change : NAN;
-    const double e1 = n >= 4 ? m.rows[n - 2].order : NAN;
-    const bool three_one_sign = n >= 4 && d0 != 0 && (d0 > 0) == (d2 > 0);
-    if (!(three_one_sign && e1 >= m.admissible[0] && p <= e1 + kOrderMargin)) {
-      undetermined("observed order " + num(p) + " above the admissible " + range + what +
-                   (n < 4 ? ": one fast change is no sequence (four levels needed to bound it "
-                            "at the slowest admissible order)"
-                    : !three_one_sign ? ": the change before it had the other sign (a "
-                                        "cancellation, not a sequence)"
-                    : !(e1 >= m.admissible[0])
-                        ? ": the change before it shrank at order " + num(e1) +
-                              ", slower than admissible (a cancellation)"
-                        : ": the order jumps (" + num(e1) + " before it): the changes "
-                          "accelerate towards a sign change (a cancellation), not towards "
-                          "the asymptotic rate"));
-      return m;
-    }
-  }
-  const double rho = h_at(n - 2) / h_at(n - 1);
+  undetermined(m, evidence + (match ? "" : ": the exponents do not agree within 0.15") +
+                      (r.near_both ? ""
+                       : r.located ? "; the extreme does not sit next to a singular corner"
+                                   : "; where the extreme sits is not known") +
+                      (three_signs ? "" : "; the changes changed sign"));
+  v.observed_exponent = e2;
+  v.expected_exponent = expected;
+}
+
+// What a rate verdict says it was judged against: the admissible range, and for what.
+struct RateWords {
+  std::string range, what;
+};
+
+// Rule 3b: an order above the range bounds the error only as a sequence. True when refused.
+bool refuse_fast(ConvergedMetric& m, const Evidence& e, const RateWords& w) {
+  const size_t n = e.n;
+  const double d2 = e.d2, p = m.order;
+  const double d0 = n >= 4 ? m.rows[n - 3].change : NAN;
+  const double e1 = n >= 4 ? m.rows[n - 2].order : NAN;
+  const bool three_one_sign = n >= 4 && d0 != 0 && (d0 > 0) == (d2 > 0);
+  if (three_one_sign && e1 >= m.admissible[0] && p <= e1 + kOrderMargin) return false;
+  undetermined(m, "observed order " + num(p) + " above the admissible " + w.range + w.what +
+                      (n < 4 ? ": one fast change is no sequence (four levels needed to bound it "
+                               "at the slowest admissible order)"
+                       : !three_one_sign ? ": the change before it had the other sign (a "
+                                           "cancellation, not a sequence)"
+                       : !(e1 >= m.admissible[0])
+                           ? ": the change before it shrank at order " + num(e1) +
+                                 ", slower than admissible (a cancellation)"
+                           : ": the order jumps (" + num(e1) + " before it): the changes "
+                             "accelerate towards a sign change (a cancellation), not towards "
+                             "the asymptotic rate"));
+  return true;
+}
+
+// Rule 4: the geometric tail at the slowest admissible order bounds the error.
+void bound_by_rate(ConvergedMetric& m, const Evidence& e, const RateWords& w, bool fast) {
+  const ConvergenceInput& in = e.in;
+  const size_t n = e.n;
+  const double d2 = e.d2, p = m.order;
+  Verdict& v = m.verdict;
+  const double rho = h_at(in, n - 2) / h_at(in, n - 1);
   const double r = std::pow(rho, -m.admissible[0]);
   const double bound = std::abs(d2) * r / (1.0 - r);
   m.bound = bound;
   m.extrapolated = m.value + d2 / (std::pow(rho, p) - 1.0);
   const std::string ev = "order " + num(p) +
                          (fast ? " (before it " + num(m.rows[n - 2].order) +
-                                     ", three changes of one sign) above " + range +
+                                     ", three changes of one sign) above " + w.range +
                                      ": pre-asymptotic, bounded at the slowest admissible order"
-                               : " in " + range) +
+                               : " in " + w.range) +
                          ", bound |d| r/(1 - r) = " +
                          num(bound, 2) + " with r = " + num(rho, 3) + "^-" +
                          num(m.admissible[0]) +
-                         (unknown_corner ? " (corner exponent unknown: the degree's rates)" : "");
-  if (bound <= allowed) {
+                         (e.corner.unknown ? " (corner exponent unknown: the degree's rates)" : "");
+  if (bound <= e.allowed) {
     v = Verdict::converged_within(bound);
-    v.location = where;
+    v.location = m.rows.back().where;
     v.reason = ev;
   } else {
-    undetermined("");
+    undetermined(m, "");
     v.status = Status::not_converged;
     v.reason = ev + " (" + num(bound / std::max(std::abs(m.value), 1e-300), 2) +
                " relative) above fem.tolerance " + num(in.tolerance, 2);
   }
+}
+
+// Rules 3, 3b and 4: a monotone sequence at an admissible order is bounded by its tail.
+void judge_rate(ConvergedMetric& m, const Evidence& e) {
+  const ConvergenceInput& in = e.in;
+  const double lambda = e.corner.lambda, d1 = e.d1, d2 = e.d2;
+  const std::string& kind = e.kind;
+  RateWords w;
+  w.range = range_text(m.admissible);
+  w.what = " for a " + kind + " (Q" + std::to_string(in.degree) +
+           (std::isfinite(lambda) ? ", corner lambda " + num(lambda) : "") +
+           (e.corner.unknown ? ", corner exponent unknown: the degree's rates" : "") + ")";
+  if (!e.one_sign) {
+    undetermined(m, "the last two changes alternate in sign (" + num(d1) + ", " + num(d2) +
+                        "): not in a monotone asymptotic range");
+    return;
+  }
+  if (!(std::abs(d2) < std::abs(d1))) {
+    undetermined(m, "the changes do not shrink (" + num(d1) + ", " + num(d2) + ")" +
+                        (in.kind == MetricKind::stress_extreme
+                             ? ""
+                             : "; a " + kind + " is never singular"));
+    return;
+  }
+  const double p = m.order;
+  if (!(m.admissible[0] > 0)) {
+    // A point support or load (lambda = 0): the value next to it diverges like ln h, so no
+    // observed order bounds the error.
+    undetermined(m, "the scene has a point support (Flamant: lambda = 0), where a " + kind +
+                        " has no convergence rate to bound its error with");
+    return;
+  }
+  if (!(p >= m.admissible[0])) {
+    undetermined(m, "observed order " + num(p) + " below the admissible " + w.range + w.what +
+                        ": pre-asymptotic or locking");
+    return;
+  }
+  // Rule 3b: faster than the element allows once asymptotic. Only a sequence is believed, not
+  // one small change: the last three changes keep one sign and both ratios shrink at least at
+  // the slowest admissible order; then the slowest order's tail bounds the rest.
+  const bool fast = !(p <= m.admissible[1]);
+  if (fast && refuse_fast(m, e, w)) return;
+  bound_by_rate(m, e, w, fast);
+}
+
+}  // namespace
+
+ConvergedMetric analyse_convergence(const ConvergenceInput& in) {
+  ConvergedMetric m;
+  m.kind = in.kind;
+  const size_t n = in.values.size();
+  const CornerExponent corner = corner_exponent(in.corners);
+  const bool stress = is_stress(in.kind);
+  m.admissible = corner.unknown && stress ? std::array<double, 2>{NAN, NAN}
+                                          : admissible_orders(in.kind, in.degree, corner.lambda);
+  m.rows = level_rows(in);
+  if (n == 0) {
+    m.verdict = Verdict::with_reason(Status::undetermined, "no level solved");
+    return m;
+  }
+  m.value = in.values.back();
+  m.order = m.rows.back().order;
+  m.verdict.location = m.rows.back().where;
+  for (double x : in.values)
+    if (!std::isfinite(x)) {
+      undetermined(m, "a level gave a value that is not finite");
+      return m;
+    }
+  if (n < 3) {
+    undetermined(m, n == 1 ? "one level: no change to judge (three levels needed)"
+                           : "two levels: one change and no order (three levels needed)");
+    return m;
+  }
+  const Evidence e = evidence(m, in, corner);
+  if (judge_round_off(m, e)) return m;  // rule 1
+  if (corner.unknown && stress) {        // rule 5
+    undetermined(m, "the scene's corner exponent is unknown (an orthotropic material.stiffness: "
+                    "the Williams exponents are the isotropic material's), and a " + e.kind +
+                    "'s rate depends on it: no bound (changes " + num(e.d1) + ", " +
+                    num(e.d2) + ")");
+    return m;
+  }
+  if (in.kind == MetricKind::stress_extreme && e.grows)
+    judge_growth(m, e);  // rule 2
+  else
+    judge_rate(m, e);    // rules 3, 3b and 4
   return m;
 }
 
