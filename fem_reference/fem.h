@@ -93,6 +93,12 @@ class Sampler {
  private:
   std::vector<int> cells_near(double x0, double x1, double y0, double y1) const;
   double interp(int cell, int comp, double xi, double eta) const;
+  // section_balanced in phases (sampler.cc): the cut, the cell column that holds it on one
+  // side, and the weak-form resultants over that column.
+  struct Cut;
+  struct Column;
+  Column column_at(const Cut& cut, int side) const;
+  Resultants column_resultants(const Cut& cut, const Column& col) const;
   CellField f_;
   double b_ = 1.0;
   // Uniform bucket grid over the cells, for point location.

@@ -331,20 +331,110 @@ double Sampler::cell_size_at(double x, double y) const {
   return std::isfinite(h) ? h : NAN;
 }
 
+namespace {
+
+// The cells' extent, and the narrowest cell's width.
+struct Extent {
+  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, hmin = INFINITY;
+};
+
+Extent extent_of(const CellField& f) {
+  Extent e;
+  for (const auto& b : f.box) {
+    e.xmin = std::min(e.xmin, b[0]);
+    e.xmax = std::max(e.xmax, b[1]);
+    e.ymin = std::min(e.ymin, b[2]);
+    e.ymax = std::max(e.ymax, b[3]);
+    e.hmin = std::min(e.hmin, b[1] - b[0]);
+  }
+  return e;
+}
+
+}  // namespace
+
+// section_balanced's cut: the line x, the edge loads, the body's height and mid-height, the
+// tolerance of a cell edge, and the Gauss points.
+struct Sampler::Cut {
+  double x;
+  Vec2 q_top, q_bottom;
+  double ymin, ymax, yc, eps;
+  const GaussTable& g;
+};
+
+// A column of cells [xa, xb] (empty while xb <= xa).
+struct Sampler::Column {
+  double xa = INFINITY, xb = -INFINITY;
+};
+
+// The column left of the cut (side 0: x0 < x <= x1) or right of it (side 1: x0 <= x < x1).
+Sampler::Column Sampler::column_at(const Cut& cut, int s) const {
+  const double x = cut.x, eps = cut.eps, ymin = cut.ymin, ymax = cut.ymax;
+  Column col;
+  double &xa = col.xa, &xb = col.xb;
+  for (int c : cells_near(x, x, ymin, ymax)) {
+    const auto& b = f_.box[c];
+    const bool in = s == 0 ? (b[0] < x - eps && x <= b[1] + eps)
+                           : (b[0] - eps <= x && x < b[1] - eps);
+    if (!in) continue;
+    xa = std::min(xa, b[0]);
+    xb = std::max(xb, b[1]);
+  }
+  if (!(xb > xa)) return col;
+  // Widen until no cell straddles xa or xb (hanging nodes of an adaptive mesh): chi must be
+  // a polynomial on every cell for the identity to be the discrete equilibrium.
+  for (bool changed = true; changed;) {
+    changed = false;
+    for (int c : cells_near(xa, xb, ymin, ymax)) {
+      const auto& b = f_.box[c];
+      if (b[0] < xa - eps && b[1] > xa + eps) xa = b[0], changed = true;
+      if (b[0] < xb - eps && b[1] > xb + eps) xb = b[1], changed = true;
+    }
+  }
+  return col;
+}
+
+// The weak-form resultants over the column: the column average of sigma e_x and its moment,
+// and the statics of the edge loads inside it.
+Sampler::Resultants Sampler::column_resultants(const Cut& cut, const Column& col) const {
+  const double x = cut.x, eps = cut.eps, ymin = cut.ymin, ymax = cut.ymax, yc = cut.yc;
+  const double xa = col.xa, xb = col.xb;
+  const GaussTable& g = cut.g;
+  const double D = xb - xa, xm = 0.5 * (xa + xb);
+  Resultants r;
+  for (int c : cells_near(xa, xb, ymin, ymax)) {
+    const auto& b = f_.box[c];
+    if (b[0] < xa - eps || b[1] > xb + eps || !(b[1] - b[0] > eps)) continue;
+    for (size_t i = 0; i < g.x.size(); ++i)
+      for (size_t j = 0; j < g.x.size(); ++j) {
+        const double X = b[0] + g.x[i] * (b[1] - b[0]), Y = b[2] + g.x[j] * (b[3] - b[2]);
+        const double w = g.w[i] * g.w[j] * (b[1] - b[0]) * (b[3] - b[2]) * b_ / D;
+        const double sxx = interp(c, kSxx, g.x[i], g.x[j]), sxy = interp(c, kSxy, g.x[i], g.x[j]);
+        r.N += w * sxx;
+        r.V += w * sxy;
+        r.M += w * (-sxx * (Y - yc) + sxy * (X - x));
+      }
+  }
+  // Loads on the top and bottom edges inside the column: the cut's statics takes those right
+  // of x whole, the identity takes them weighted by chi; the difference, for uniform q:
+  //   force  q (xm - x),
+  //   moment -q_x (y_e - yc) (xm - x) + q_y ((xb - x)^2 / 2 - D^2 / 3 + (x - xa) D / 2).
+  for (const auto& [q, ye] : {std::pair{cut.q_top, ymax}, std::pair{cut.q_bottom, ymin}}) {
+    r.N += q.x * (xm - x);
+    r.V += q.y * (xm - x);
+    r.M += -q.x * (ye - yc) * (xm - x) +
+           q.y * (0.5 * (xb - x) * (xb - x) - D * D / 3.0 + 0.5 * (x - xa) * D);
+  }
+  return r;
+}
+
 Sampler::Resultants Sampler::section_balanced(double x, Vec2 q_top, Vec2 q_bottom) const {
   static thread_local GaussTable g(1);
   const int n = f_.degree + 1;
   // sigma in Q_p times (y - yc) or (x - x0): degree p + 1 per direction, exact with p + 2 points.
   if (static_cast<int>(g.x.size()) != n + 1) g = GaussTable(n + 1);
-  double xmin = INFINITY, xmax = -INFINITY, ymin = INFINITY, ymax = -INFINITY, hmin = INFINITY;
-  for (const auto& b : f_.box) {
-    xmin = std::min(xmin, b[0]);
-    xmax = std::max(xmax, b[1]);
-    ymin = std::min(ymin, b[2]);
-    ymax = std::max(ymax, b[3]);
-    hmin = std::min(hmin, b[1] - b[0]);
-  }
-  const double yc = 0.5 * (ymin + ymax), eps = 1e-9 * hmin;
+  const Extent e = extent_of(f_);
+  const double yc = 0.5 * (e.ymin + e.ymax), eps = 1e-9 * e.hmin;
+  const Cut cut{x, q_top, q_bottom, e.ymin, e.ymax, yc, eps, g};
   // The column left of the cut (x0 < x <= x1) and the one right of it (x0 <= x < x1): the same
   // column for a cut inside a cell; on a cell edge both identities hold and their mean is
   // taken, as section_at_x does.
@@ -352,57 +442,15 @@ Sampler::Resultants Sampler::section_balanced(double x, Vec2 q_top, Vec2 q_botto
   double done[2][2] = {{NAN, NAN}, {NAN, NAN}};
   int sides = 0;
   for (int s = 0; s < 2; ++s) {
-    double xa = INFINITY, xb = -INFINITY;
-    for (int c : cells_near(x, x, ymin, ymax)) {
-      const auto& b = f_.box[c];
-      const bool in = s == 0 ? (b[0] < x - eps && x <= b[1] + eps)
-                             : (b[0] - eps <= x && x < b[1] - eps);
-      if (!in) continue;
-      xa = std::min(xa, b[0]);
-      xb = std::max(xb, b[1]);
-    }
+    const Column col = column_at(cut, s);
+    const double xa = col.xa, xb = col.xb;
     if (!(xb > xa)) continue;
-    // Widen until no cell straddles xa or xb (hanging nodes of an adaptive mesh): chi must be
-    // a polynomial on every cell for the identity to be the discrete equilibrium.
-    for (bool changed = true; changed;) {
-      changed = false;
-      for (int c : cells_near(xa, xb, ymin, ymax)) {
-        const auto& b = f_.box[c];
-        if (b[0] < xa - eps && b[1] > xa + eps) xa = b[0], changed = true;
-        if (b[0] < xb - eps && b[1] > xb + eps) xb = b[1], changed = true;
-      }
-    }
     if (s == 1 && std::abs(xa - done[0][0]) <= eps && std::abs(xb - done[0][1]) <= eps) {
       continue;  // the same column as the left one: counted once
     }
     done[s][0] = xa;
     done[s][1] = xb;
-    const double D = xb - xa, xm = 0.5 * (xa + xb);
-    Resultants r;
-    for (int c : cells_near(xa, xb, ymin, ymax)) {
-      const auto& b = f_.box[c];
-      if (b[0] < xa - eps || b[1] > xb + eps || !(b[1] - b[0] > eps)) continue;
-      for (size_t i = 0; i < g.x.size(); ++i)
-        for (size_t j = 0; j < g.x.size(); ++j) {
-          const double X = b[0] + g.x[i] * (b[1] - b[0]), Y = b[2] + g.x[j] * (b[3] - b[2]);
-          const double w = g.w[i] * g.w[j] * (b[1] - b[0]) * (b[3] - b[2]) * b_ / D;
-          const double sxx = interp(c, kSxx, g.x[i], g.x[j]), sxy = interp(c, kSxy, g.x[i], g.x[j]);
-          r.N += w * sxx;
-          r.V += w * sxy;
-          r.M += w * (-sxx * (Y - yc) + sxy * (X - x));
-        }
-    }
-    // Loads on the top and bottom edges inside the column: the cut's statics takes those right
-    // of x whole, the identity takes them weighted by chi; the difference, for uniform q:
-    //   force  q (xm - x),
-    //   moment -q_x (y_e - yc) (xm - x) + q_y ((xb - x)^2 / 2 - D^2 / 3 + (x - xa) D / 2).
-    for (const auto& [q, ye] : {std::pair{q_top, ymax}, std::pair{q_bottom, ymin}}) {
-      r.N += q.x * (xm - x);
-      r.V += q.y * (xm - x);
-      r.M += -q.x * (ye - yc) * (xm - x) +
-             q.y * (0.5 * (xb - x) * (xb - x) - D * D / 3.0 + 0.5 * (x - xa) * D);
-    }
-    side[s] = r;
+    side[s] = column_resultants(cut, col);
     ++sides;
   }
   if (sides == 0) return {NAN, NAN, NAN};
