@@ -229,7 +229,7 @@ Eigen::VectorXd solve_static(const Model& m, StaticSolveInfo* info, bool estimat
 
   const SpdFactor llt(K, "static solve");
   // Judged by the normwise backward error after one step of iterative refinement, as the FEM's
-  // direct solves (fem_reference/plane_elasticity.cc, solve_and_refine): eta = |f - K x| /
+  // direct solves (fem_reference/plane_elasticity_solve.cc, solve_and_refine): eta = |f - K x| /
   // (|K| |x| + |f|) in the infinity norm, refused only beyond 1e-10 (a million round-offs). A
   // relative residual |r| / |f| is no test: slender beams (L/h >= 60) reach 1e-8 through
   // |K| |x| >> |f| while eta stays at 1e-16.

@@ -126,7 +126,7 @@ Scene roller_block(double sx, double sy) {
 }
 
 // The round-off a level's values carry: K is assembled in floating point, and a relative
-// perturbation of a few eps per entry moves x by up to cond(K) eps (plane_elasticity.cc);
+// perturbation of a few eps per entry moves x by up to cond(K) eps (plane_elasticity_solve.cc);
 // 100 covers the number of terms summed per entry (the element's quadrature points).
 double roundoff(const LevelSolution& l) { return 100 * l.condition_estimate * 2.22e-16; }
 
@@ -171,7 +171,7 @@ TEST(Fem, OrthotropicBlockStrainIsCInverseSigma) {
 // Rotational consistency: the isotropic material as a stiffness, C11 = C22 = lambda* + 2 mu,
 // C12 = lambda*, C66 = mu = (C11 - C12) / 2 (E = 30 GPa, nu = 0.25, plane stress: lambda* = 8
 // GPa, mu = 12 GPa, Fem.LameConstantsByHand), solves the same problem as E and nu (the two
-// bilinear forms agree in exact arithmetic, plane_elasticity.cc "Law"): the fixed beam's whole
+// bilinear forms agree in exact arithmetic, plane_elasticity_internal.h "Law"): the fixed beam's whole
 // field (Q2, bending and shear, clamped corners) agrees to the round-off of the solves.
 TEST(Fem, IsotropicStiffnessReproducesTheLameSolve) {
   Scene s = bbm::test::fixed_beam_scene();
