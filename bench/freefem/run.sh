@@ -37,9 +37,9 @@ cd "$root"
 
 # The configurations the README's table times (its "Time to accuracy" section says why these).
 FF_1e4=(-deg 3 -grade 1 -q 3 -n 3)
-FF_1e6=(-deg 3 -grade 1 -q 4 -n 7)
+FF_1e6=(-deg 3 -grade 1 -q 4.5 -n 6)
 BBM_1e4=(--set fem.degree=3 --set fem.adaptive=true --set fem.first_level=1 --set fem.refinements=4)
-BBM_1e6=(--set fem.degree=3 --set fem.adaptive=true --set fem.first_level=1 --set fem.refinements=8)
+BBM_1e6=(--set fem.degree=3 --set fem.adaptive=true --set fem.first_level=0 --set fem.refinements=9)
 
 ff() { FreeFem++-nw -v 0 "$here/fixed_beam.edp" "$@" 2>&1 | tail -n 1; }
 
@@ -130,10 +130,10 @@ bbm_sweep() {
       bbm_fem "$OUT/u$d$l" --set fem.degree=$d --set fem.first_level=$l --set fem.refinements=$l
       bbm_row "$OUT/u$d$l"
     done
-    for f in 1 2; do
-      for top in $((f + 3)) $((f + 5)) $((f + 7)); do
+    for f in 0 1 2; do  # fem.max_dofs stops the longer studies at about 100 k DOFs
+      for top in $((f + 4)) $((f + 6)) $((f + 8)) $((f + 10)); do
         bbm_fem "$OUT/a$d$f$top" --set fem.degree=$d --set fem.adaptive=true \
-          --set fem.first_level=$f --set fem.refinements=$top
+          --set fem.first_level=$f --set fem.refinements=$top --set fem.max_dofs=100000
         bbm_row "$OUT/a$d$f$top"
       done
     done
@@ -215,8 +215,8 @@ CC
       /usr/bin/time -f "  (process: %e s wall, %U s user, %S s sys)" "$OUT/dlopen_time" "$lib"
     done
     LD_DEBUG=statistics "$OUT/dlopen_time" "$lib" 2>&1 | grep -E "final number of relocations"
-    LD_DEBUG=files "$OUT/dlopen_time" "$lib" 2>&1 | grep -o 'file=[^ ]*' | sort -u | wc -l |
-      sed 's/^/shared objects loaded by the FEM library: /'
+    LD_DEBUG=files "$OUT/dlopen_time" "$lib" 2>&1 | grep -c 'generating link map' |
+      sed 's/^/shared objects mapped (the program and the FEM library with all it needs): /'
   fi
 }
 
