@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <sys/wait.h>
 
 #include "cases/scene.h"
@@ -140,4 +142,31 @@ TEST(FailureResolution, SlenderBeamsTendToTheLatticeBendingStiffness) {
   }
   EXPECT_LT(gap[1], 0.5 * gap[0]);
   EXPECT_LT(gap[2], 0.5 * gap[1]);
+}
+
+// Every failure study that the README says draws a PNG draws one: the resolution and solver
+// studies (quick) write NAME.json, .csv, .svg, .md and, where Debian's python3 has matplotlib,
+// NAME.png (a PNG by its 8-byte signature). Without matplotlib the command says why instead.
+TEST(FailureStudies, ResolutionAndSolverWriteTheirPng) {
+  const bool mpl = std::system("/usr/bin/python3 -c 'import matplotlib' > /dev/null 2>&1") == 0;
+  for (const char* name : {"solver", "resolution"}) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                      (std::string("bbm_png_") + name);
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    std::ostringstream out;
+    ASSERT_EQ(run_failure_study(name, dir.string(), true, out), 0) << name;
+    for (const char* ext : {"json", "csv", "svg", "md"})
+      EXPECT_TRUE(std::filesystem::exists(dir / (std::string(name) + "." + ext))) << name << ext;
+    const std::filesystem::path png = dir / (std::string(name) + ".png");
+    if (!mpl) {
+      EXPECT_NE(out.str().find("PNG skipped"), std::string::npos) << out.str();
+      continue;
+    }
+    ASSERT_TRUE(std::filesystem::exists(png)) << out.str();
+    std::ifstream f(png, std::ios::binary);
+    char sig[8] = {};
+    f.read(sig, 8);
+    EXPECT_EQ(std::string(sig, 8), std::string("\x89PNG\r\n\x1a\n", 8)) << name;
+  }
 }

@@ -8,6 +8,10 @@ beyond it beside the amplification radius of the stiffest mode.
 locking: error against DOFs for Q1-Q4 per slenderness; plane-strain error against 0.5 - nu.
 corner: sigma_xx at the clamped-free corner against h; the observed exponent against Williams';
         the DEM's corner extreme against the particle spacing beside the FEM at the same window.
+resolution: DEM/FEM of u_y, the bottom-fibre window and M against rows, L/h and lambda, one
+        colour per metric and one marker per packing.
+solver: the static solves' round-off floors cond(K) eps against L/h; the explicit steps to
+        1e-6 against kappa(M^-1 K) beside the heavy-ball N_opt.
 Usage: failure_charts.py NAME.json NAME.png (also writes NAME.svg beside the PNG).
 """
 import json
@@ -17,6 +21,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import ticker  # noqa: E402
 
 COLOURS = {"converged": "#9fd89f", "stalled": "#c8c8c8", "max_steps": "#c8c8c8",
            "unstable": "#f08080"}
@@ -116,12 +121,90 @@ def corner(d, fig):
         c.legend(fontsize=7)
 
 
+METRIC_COLOURS = {"uy_mid_mm": "tab:blue", "sx_mid_bottom_mpa": "tab:orange", "m_mid_knm": "tab:green"}
+PACKING_MARKERS = {"square": "s", "square_centered": "o", "hexagonal": "^"}
+
+
+def resolution(d, fig):
+    sweeps = [("rows", "rows across the depth", "rows"), ("slenderness", "L/h", "slenderness"),
+              ("lambda", "lambda", "lambda")]
+    axes = fig.subplots(1, len(sweeps))
+    for ax, (name, axis, key) in zip(axes, sweeps):
+        pts = [p for p in d["points"] if p["sweep"] == name]
+        for m, colour in METRIC_COLOURS.items():
+            for pk, marker in PACKING_MARKERS.items():
+                sel = sorted((p[key], p["metrics"][m]["ratio"]) for p in pts
+                             if p["packing"] == pk and m in p.get("metrics", {}))
+                if sel:
+                    ax.plot([x for x, _ in sel], [y for _, y in sel], marker=marker, ms=4,
+                            color=colour, lw=1, label="%s, %s" % (m, pk))
+        ax.axhline(1.0, color="k", lw=0.8)
+        if name != "lambda":
+            ax.set_xscale("log")
+        ax.set_xlabel(axis)
+        ax.set_ylabel("DEM / FEM")
+        ax.set_title("against %s" % axis, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    # One legend for the three panels, below them: colour the metric, marker the packing.
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=7, frameon=False)
+    fig.subplots_adjust(bottom=0.3)
+
+
+def solver(d, fig):
+    a, b = fig.subplots(1, 2)
+    pts = sorted(d["points"], key=lambda p: p["slenderness"])
+    eps = 2.220446049250313e-16
+    for key, label, style in (("dem_condition", "DEM cond(K) eps", "o-"),
+                              ("fem_condition", "FEM cond(K) eps", "s-"),
+                              ("dem_refinement_change", "DEM refinement change", "^--")):
+        sel = [(p["slenderness"], p[key] * (eps if key.endswith("condition") else 1.0))
+               for p in pts if p.get(key)]
+        if sel:
+            a.loglog([x for x, _ in sel], [y for _, y in sel], style, ms=4, label=label)
+    a.set_xlabel("L/h")
+    a.set_ylabel("relative")
+    a.set_title("static solves: round-off floor against L/h", fontsize=9)
+    a.legend(fontsize=7, loc="upper left")
+    ran = [p for p in pts if p.get("explicit_steps") and p.get("kappa")]
+    pred = [p for p in pts if p.get("kappa") and p.get("n_opt")]
+    if ran:
+        b.loglog([p["kappa"] for p in ran], [p["explicit_steps"] for p in ran], "o", ms=5,
+                 label="explicit steps to 1e-6")
+    if pred:
+        b.loglog([p["kappa"] for p in pred], [p["n_opt"] for p in pred], "k--", lw=1,
+                 label="N_opt (heavy ball)")
+    b.set_xlabel("kappa(M^-1 K)")
+    b.set_ylabel("steps")
+    b.set_title("explicit steps against the condition number", fontsize=9)
+    b.legend(fontsize=7, loc="upper left")
+
+
+def readable_ticks(fig):
+    """Log axes labelled 0.05, 0.1, 0.2 (not 5 x 10^-2), at 1-2-5 over a short range and at the
+    decades only over a long one (more than three decades), so labels never crowd."""
+    import math
+    for ax in fig.axes:
+        for axis, scale, lim in ((ax.xaxis, ax.get_xscale(), ax.get_xlim()),
+                                 (ax.yaxis, ax.get_yscale(), ax.get_ylim())):
+            if scale != "log" or min(lim) <= 0:
+                continue
+            decades = math.log10(max(lim) / min(lim))
+            subs = (1.0, 2.0, 5.0) if decades <= 3 else (1.0,)
+            axis.set_major_locator(ticker.LogLocator(base=10, subs=subs, numticks=12))
+            axis.set_major_formatter(ticker.FormatStrFormatter("%g"))
+            axis.set_minor_formatter(ticker.NullFormatter())
+
+
 def main(src, dst):
     with open(src) as f:
         d = json.load(f)
     fig = plt.figure(figsize=(15, 4.8))
-    {"stability": stability, "locking": locking, "corner": corner}[d["study"]](d, fig)
-    fig.tight_layout()
+    {"stability": stability, "locking": locking, "corner": corner, "resolution": resolution,
+     "solver": solver}[d["study"]](d, fig)
+    readable_ticks(fig)
+    if d["study"] != "resolution":  # its legend sits below the panels (subplots_adjust)
+        fig.tight_layout()
     fig.savefig(dst, dpi=110)
     fig.savefig(dst.rsplit(".", 1)[0] + ".mpl.svg")
     return 0

@@ -121,6 +121,7 @@ def draw(path, out_dir):
             if not series:
                 continue
             fig, ax = plt.subplots(figsize=(8, 5.5))
+            lo = min(e for v in series.values() for _, e, _, _ in v)
             for name, pts in sorted(series.items()):
                 fem = name.startswith("FEM")
                 key = name if fem else name.split()[-1]
@@ -143,22 +144,25 @@ def draw(path, out_dir):
                     ax.step(xs, ys, where="post", color="grey", lw=2, ls=style, alpha=0.8,
                             label="%s Pareto front" % method)
             if bar:
-                ax.axhspan(1e-12, bar, color="grey", alpha=0.2,
+                ax.axhspan(min(1e-12, lo / 3), bar, color="grey", alpha=0.2,
                            label="reference error bar (%.2g)" % bar)
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("warm wall time [s] (median)")
             ax.set_ylabel("|value / reference - 1| of %s (up: above, down: below)" % m)
-            lo = min(e for v in series.values() for _, e, _, _ in v)
-            ax.set_ylim(bottom=max(lo / 3, 1e-9))
+            # Every drawn series inside the axes: a floor would clip the round-off-level errors
+            # (a static DEM's section resultants are exact statics) and leave their legend
+            # entries pointing at nothing.
+            ax.set_ylim(bottom=lo / 3)
             ax.set_title("%s: %s, error against cost\nreference: %s" % (
                 sc["scene"], m, sc["reference"]["label"]), fontsize=9)
             ax.grid(True, which="both", alpha=0.3)
-            ax.legend(fontsize=7, loc="best")
+            # The legend beside the axes, never over the data.
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
             fig.tight_layout()
             for ext in ("png", "svg"):
                 f = os.path.join(out_dir, "%s_%s.%s" % (sc["scene"], m, ext))
-                fig.savefig(f, dpi=120)
+                fig.savefig(f, dpi=120, bbox_inches="tight")
                 written.append(f)
             plt.close(fig)
         fits = {f["series"]: f["exponent"] for f in sc["fits"]}
@@ -166,19 +170,29 @@ def draw(path, out_dir):
         for name, pts in sorted(cost_series(sc).items()):
             a = fits.get(name)
             lab = "%s (a = %.2f)" % (name, a) if a is not None else name
-            ls = "--" if "per step" in name else ":" if "explicit" in name else "-"
-            ax.plot([x for x, _ in pts], [y for _, y in pts], marker="o", ms=3, ls=ls, label=lab)
+            # One colour per packing and per FEM degree (the same as the error charts'), one
+            # line style and marker per kind of run: every series its own look.
+            fem = name.startswith("FEM")
+            key = " ".join(name.split()[:2]) if fem else name.split()[2]
+            kind = ("per step" if "per step" in name else "to convergence" if "explicit" in name
+                    else "static")
+            ls, mk = {"static": ("-", "o"), "per step": ("--", "s"),
+                      "to convergence": (":", "D")}[kind]
+            if fem:
+                ls, mk = "-.", "^"
+            ax.plot([x for x, _ in pts], [y for _, y in pts], marker=mk, ms=4, ls=ls,
+                    color=colours.get(key, "grey"), label=lab)
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("size: particles (DEM) or DOFs (FEM)")
         ax.set_ylabel("warm wall time [s]")
         ax.set_title("%s: cost against size, t ~ n^a" % sc["scene"], fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         fig.tight_layout()
         for ext in ("png", "svg"):
             f = os.path.join(out_dir, "%s_cost.%s" % (sc["scene"], ext))
-            fig.savefig(f, dpi=120)
+            fig.savefig(f, dpi=120, bbox_inches="tight")
             written.append(f)
         plt.close(fig)
     for f in written:

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "cases/scene.h"
 #include "cases/verdict.h"
 #include "compare/fem_warnings.h"
@@ -172,6 +174,14 @@ SolverLimitPoint solver_limit_point(double slenderness, double explicit_budget,
 int study_solver(const std::string& dir, bool quick, std::ostream& out);
 
 // ---- The study command --------------------------------------------------------------------------
+
+// PNG_PATH drawn from JSON_PATH by compare/report/failure_charts.py when python3 has matplotlib:
+// "" when drawn, else why not (the SVG beside it is drawn without Python).
+std::string draw_chart_png(const std::string& json_path, const std::string& png_path);
+// DIR/NAME.json, .csv, .svg and .md written atomically, NAME.png drawn, one line said on `out`.
+void write_study(const std::string& dir, const std::string& name, const nlohmann::json& j,
+                 const std::string& csv, const std::string& svg, const std::string& md,
+                 std::ostream& out);
 
 // The names `bbm study --failure` takes (and "all").
 const std::vector<std::string>& failure_study_names();

@@ -179,11 +179,8 @@ int study_resolution(const std::string& dir, bool quick, std::ostream& out) {
     for (auto& [k, ser] : series) plot.series.push_back(ser);
     plots.push_back(plot);
   }
-  write_file_atomic(dir + "/resolution.json", j.dump(1) + "\n");
-  write_file_atomic(dir + "/resolution.csv", csv.str());
-  write_file_atomic(dir + "/resolution.svg", svg_plots(plots));
-  write_file_atomic(dir + "/resolution.md", md.str());
-  out << "  wrote " << dir << "/resolution.json, .csv, .svg, .md\n" << md.str();
+  write_study(dir, "resolution", j, csv.str(), svg_plots(plots), md.str(), out);
+  out << md.str();
   return 0;
 }
 

@@ -207,11 +207,8 @@ int study_solver(const std::string& dir, bool quick, std::ostream& out) {
   }
   pa.series = {dfl, ffl, dch};
   pb.series = {steps, pred};
-  write_file_atomic(dir + "/solver.json", j.dump(1) + "\n");
-  write_file_atomic(dir + "/solver.csv", csv.str());
-  write_file_atomic(dir + "/solver.svg", svg_plots({pa, pb}));
-  write_file_atomic(dir + "/solver.md", md.str());
-  out << "  wrote " << dir << "/solver.json, .csv, .svg, .md\n" << md.str();
+  write_study(dir, "solver", j, csv.str(), svg_plots({pa, pb}), md.str(), out);
+  out << md.str();
   return 0;
 }
 

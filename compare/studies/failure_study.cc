@@ -20,6 +20,29 @@
 
 namespace bbm::compare::failure {
 
+std::string draw_chart_png(const std::string& json_path, const std::string& png_path) {
+  const std::string src = source_dir_of_build(build_dir_of_executable());
+  if (src.empty()) return "PNG skipped: no source folder to find compare/report/failure_charts.py";
+  const std::string cmd = "/usr/bin/python3 " + src + "/compare/report/failure_charts.py " +
+                          json_path + " " + png_path + " > /dev/null 2>&1";
+  if (std::system(cmd.c_str()) == 0) return "";
+  return "PNG skipped: compare/report/failure_charts.py failed (python3-matplotlib missing?); the SVG "
+         "is drawn without it";
+}
+
+void write_study(const std::string& dir, const std::string& name, const nlohmann::json& j,
+                 const std::string& csv, const std::string& svg, const std::string& md,
+                 std::ostream& out) {
+  const std::string base = dir + "/" + name + ".";
+  write_file_atomic(base + "json", j.dump(1) + "\n");
+  write_file_atomic(base + "csv", csv);
+  write_file_atomic(base + "svg", svg);
+  write_file_atomic(base + "md", md);
+  const std::string png = draw_chart_png(base + "json", base + "png");
+  out << "  wrote " << base << "json, .csv, .svg, .md" << (png.empty() ? ", .png" : "") << "\n";
+  if (!png.empty()) out << "  " << png << "\n";
+}
+
 namespace {
 
 using nlohmann::json;
@@ -36,27 +59,9 @@ struct Files {
   std::string path(const std::string& ext) const { return dir + "/" + name + "." + ext; }
 };
 
-// NAME.png through compare/report/failure_charts.py when python3 has matplotlib; says which.
-std::string draw_png(const Files& f) {
-  const std::string src = source_dir_of_build(build_dir_of_executable());
-  if (src.empty()) return "PNG skipped: no source folder to find compare/report/failure_charts.py";
-  const std::string cmd = "/usr/bin/python3 " + src + "/compare/report/failure_charts.py " +
-                          f.path("json") + " " + f.path("png") + " > /dev/null 2>&1";
-  if (std::system(cmd.c_str()) == 0) return "";
-  return "PNG skipped: compare/report/failure_charts.py failed (python3-matplotlib missing?); the SVG "
-         "is drawn without it";
-}
-
 void write_all(const Files& f, const json& j, const std::string& csv, const std::string& svg,
                const std::string& md, std::ostream& out) {
-  write_file_atomic(f.path("json"), j.dump(1) + "\n");
-  write_file_atomic(f.path("csv"), csv);
-  write_file_atomic(f.path("svg"), svg);
-  write_file_atomic(f.path("md"), md);
-  const std::string png = draw_png(f);
-  out << "  wrote " << f.path("json") << ", .csv, .svg, .md" << (png.empty() ? ", .png" : "")
-      << "\n";
-  if (!png.empty()) out << "  " << png << "\n";
+  write_study(f.dir, f.name, j, csv, svg, md, out);
 }
 
 // ---- stability ----------------------------------------------------------------------------------
