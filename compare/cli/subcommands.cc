@@ -59,7 +59,9 @@ Subcommand add_run(CLI::App& app) {
                       "refuse a --frame-every that would write more frames (or more than 1 GiB)")
       ->check(CLI::Range(1L, 100000000L))
       ->capture_default_str();
-  Subcommand sub{run_cmd, &o->opts.threads};
+  Subcommand sub;
+  sub.app = run_cmd;
+  sub.threads = &o->opts.threads;
   // Huge pages pay for a FEM study, and for a DEM-only run from 50 000 particles (a static solve
   // of about half a second); a scene that does not load is not judged here: the command says.
   sub.wants_huge_pages = [o]() {
@@ -97,7 +99,9 @@ Subcommand add_calibrate(CLI::App& app) {
   cal_cmd->add_flag("--lattice", o->opts.lattice,
                     "any scene: each calibration policy's lambda and E_bond, the lattice's E_x, "
                     "nu, G in closed form and from block tests at the scene's packing and spacing");
-  Subcommand sub{cal_cmd, nullptr};
+  Subcommand sub;
+  sub.app = cal_cmd;
+  sub.threads = nullptr;
   sub.run = [o]() {
     o->opts.sets = parse_sets(o->sets_text);
     if (!o->lambdas.empty()) o->opts.lambdas = parse_lambda_list(o->lambdas);
@@ -124,7 +128,9 @@ Subcommand add_verify(CLI::App& app) {
       ->capture_default_str();
   ver_cmd->add_flag("--no-fem-cache", o->no_cache, "as for run");
   ver_cmd->add_option("--fem-cache", o->opts.fem_cache_dir, "as for run");
-  Subcommand sub{ver_cmd, &o->opts.threads};
+  Subcommand sub;
+  sub.app = ver_cmd;
+  sub.threads = &o->opts.threads;
   sub.run = [o]() {
     o->opts.fem_cache = !o->no_cache;
     return cmd_verify(o->opts, std::cout);
@@ -164,7 +170,9 @@ Subcommand add_study(CLI::App& app) {
       ->capture_default_str();
   study_cmd->add_flag("--no-fem-cache", o->no_cache, "as for run");
   study_cmd->add_flag("--quiet,-q", o->opts.quiet, "print only the summary line");
-  Subcommand sub{study_cmd, nullptr};
+  Subcommand sub;
+  sub.app = study_cmd;
+  sub.threads = nullptr;
   sub.run = [o]() {
     if (!o->failure.empty()) {
       std::string out = o->opts.out_dir;
@@ -202,7 +210,9 @@ Subcommand add_transfer(CLI::App& app) {
   tra_cmd->add_option("--rows", o->opts.rows, "rows across the depth, e.g. 5,10,20 (default: "
                       "5,10,20,30,40)");
   tra_cmd->add_option("--policies", o->opts.policies, "subset: paper, column, lattice, section");
-  Subcommand sub{tra_cmd, nullptr};
+  Subcommand sub;
+  sub.app = tra_cmd;
+  sub.threads = nullptr;
   sub.run = [o]() { return cmd_transfer(o->opts, std::cout); };
   return sub;
 }
