@@ -93,14 +93,16 @@ add_dependencies(bbm_dem bbm_dem_amg)
 # a solved field (linked everywhere); bbm_fem, the solver, a shared library the bbm executable
 # dlopen()s on its first FEM solve (fem_reference/stack.h); bbm_fem_stack, that loader.
 find_package(deal.II 9.4 REQUIRED HINTS ${DEAL_II_DIR} /usr/share/cmake/deal.II)
-# bbm_fem_field: deal.II-free (questions of a solved field, verdicts, corners, the level cache).
+# bbm_fem_field: deal.II-free (questions of a solved field, verdicts, corners, the level cache,
+# and the convergence study, which asks bbm_fem for a solver only when a level is not cached).
 add_library(bbm_fem_field STATIC fem_reference/sampler.cc fem_reference/convergence.cc
-  fem_reference/corners.cc fem_reference/questions.cc fem_reference/cache.cc)
+  fem_reference/corners.cc fem_reference/questions.cc fem_reference/cache.cc
+  fem_reference/study.cc)
 target_link_libraries(bbm_fem_field PUBLIC bbm_scene Eigen3::Eigen)
 add_library(bbm_fem SHARED fem_reference/plane_elasticity.cc
   fem_reference/plane_elasticity_assembly.cc fem_reference/plane_elasticity_solve.cc
   fem_reference/plane_elasticity_output.cc fem_reference/manufactured.cc fem_reference/bearings.cc
-  fem_reference/study.cc fem_reference/entry.cc)
+  fem_reference/level_solver.cc fem_reference/entry.cc)
 set_target_properties(bbm_fem PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 target_include_directories(bbm_fem SYSTEM PRIVATE ${DEAL_II_INCLUDE_DIRS})
 target_link_libraries(bbm_fem PUBLIC bbm_fem_field PRIVATE ${DEAL_II_LIBRARIES_RELEASE} cholmod

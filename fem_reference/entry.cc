@@ -4,6 +4,7 @@
 
 #include "fem_reference/fem.h"
 #include "fem_reference/stack.h"
+#include "fem_reference/study.h"
 
 namespace {
 
@@ -20,6 +21,7 @@ const bbm::fem::StackApi api = {bbm::fem::kStackApiVersion,
                                 &bbm::fem::converge,
                                 &bbm::fem::solve_level,
                                 &bbm::fem::solves_performed,
+                                &bbm::fem::make_level_solver,
                                 &start_mpi,
                                 &stop_mpi,
                                 &bbm::fem::MpiSession::rank,

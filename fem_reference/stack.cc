@@ -94,7 +94,15 @@ const StackApi& ready() {
 
 Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
                const std::set<std::string>& stop_on, int first_level, const LevelCache* cache) {
-  return ready().converge(s, o, metrics, stop_on, first_level, cache);
+  // Under MPI every rank solves its piece of the mesh: the study stays inside the library.
+  if (launched_by_mpirun() || size() > 1)
+    return ready().converge(s, o, metrics, stop_on, first_level, cache);
+  // One process: the library is loaded when the study first needs a solver, so a study whose
+  // levels all come from the cache costs no deal.II start-up.
+  const SolverFactory make = [](const Scene& sc, const SolveOptions& so) {
+    return ready().make_solver(sc, so);
+  };
+  return converge_with(make, s, o, metrics, stop_on, first_level, cache);
 }
 
 LevelSolution solve_level(const Scene& s, int level, const SolveOptions& o) {

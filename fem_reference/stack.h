@@ -1,18 +1,21 @@
 // The FEM stack (deal.II, Trilinos, PETSc, p4est, MPI: about 160 MiB of shared libraries) as the
 // CLI reaches it: loaded on first use, never at start-up.
 //
-// libbbm_fem.so (fem_reference/plane_elasticity*.cc, study.cc, bearings.cc) is dlopen()ed by the
-// first call that needs a FEM solve; `bbm run --only dem`, `calibrate`, `help` and `--version`
-// never load it (tests/test_cli.cc, Cli.DemOnlyRunLoadsNoFemStack, reads /proc/self/maps of a
-// child). Under mpirun MPI starts with the first FEM solve, not before: a DEM-only command under
-// mpirun starts no MPI, and its ranks know who they are from the launcher's environment (only
-// rank 0 writes). Plain C++, no deal.II: compare/ and the bbm executable include this header.
+// libbbm_fem.so (fem_reference/plane_elasticity*.cc, bearings.cc) is dlopen()ed by the first
+// call that needs a FEM solve; `bbm run --only dem`, `calibrate`, `help` and `--version` never
+// load it, nor does a serial study whose every level (and field) comes from the level cache
+// (tests/test_fem_stack.cc, FemStack.*, and FemCache.AWarmCacheLoadsNoFemLibrary read the
+// loader's trace of a child). Under mpirun MPI starts with the first FEM solve, not before: a
+// DEM-only command under mpirun starts no MPI, and its ranks know who they are from the
+// launcher's environment (only rank 0 writes). Plain C++, no deal.II: compare/ and the bbm
+// executable include this header.
 #pragma once
 
 #include <set>
 #include <string>
 
 #include "fem_reference/fem.h"
+#include "fem_reference/study.h"
 
 namespace bbm::fem::stack {
 
@@ -27,7 +30,10 @@ class Session {
 };
 
 // fem::converge and fem::solve_level, through the loaded library (MPI started first when
-// launched by mpirun). Throw SolverError naming the library when it cannot be loaded.
+// launched by mpirun). Throw SolverError naming the library when it cannot be loaded. In one
+// process (no mpirun) converge runs here (study.h) and loads the library on its first solve or
+// field write that the cache cannot answer; under MPI, where every rank holds a piece of the
+// mesh and no cache is used (compare/answer_fem.cc), it runs inside the library.
 Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
                const std::set<std::string>& stop_on, int first_level = 0,
                const LevelCache* cache = nullptr);
@@ -55,13 +61,14 @@ struct StackApi {
                     const std::set<std::string>&, int, const LevelCache*);
   LevelSolution (*solve_level)(const Scene&, int, const SolveOptions&);
   long (*solves_performed)();
+  std::unique_ptr<LevelSolver> (*make_solver)(const Scene&, const SolveOptions&);
   void* (*start_mpi)(int* argc, char*** argv);  // a MpiSession, forced on
   void (*stop_mpi)(void* session);
   int (*rank)();
   int (*size)();
   bool (*mpi_active)();  // MPI initialised and not finalised (by anyone: a test main too)
 };
-constexpr int kStackApiVersion = 2;
+constexpr int kStackApiVersion = 3;
 }  // namespace bbm::fem
 
 extern "C" const bbm::fem::StackApi* bbm_fem_stack_api();

@@ -4,14 +4,16 @@
 // its default) for the required ones only (SolveOptions::required), since a stress at a
 // clamped corner may never settle under uniform refinement and must not spend the budget that
 // a deflection needs; the DOF budget (fem.max_dofs, max_memory_mib) stops it in any case.
+// It lives in bbm_fem_field, not libbbm_fem.so, and gets its solver from a factory (study.h),
+// so that a study whose levels all come from the cache loads no deal.II.
+#include "fem_reference/study.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
 #include <optional>
-
-#include "fem_reference/fem.h"
 
 namespace bbm::fem {
 
@@ -51,13 +53,15 @@ struct StudyPlan {
   const LevelCache* cache;
 };
 
-// The solver is built only when a level is not in the cache, and refined up to it.
+// The solver is built only when a level is not in the cache, and refined up to it: `make` is
+// what loads libbbm_fem.so in the CLI (fem_reference/stack.cc).
 struct LazySolver {
+  const SolverFactory& make;
   const Scene& s;
   SolveOptions quiet;  // only the finest level is written, once, at the end
-  std::unique_ptr<Solver> solver;
-  Solver& at(int level) {
-    if (!solver) solver = std::make_unique<Solver>(s, quiet);
+  std::unique_ptr<LevelSolver> solver;
+  LevelSolver& at(int level) {
+    if (!solver) solver = make(s, quiet);
     while (solver->level() < level) solver->refine();
     return *solver;
   }
@@ -243,13 +247,14 @@ void explain_stop(const StudyPlan& p, const Series& ser, Study& st) {
 
 }  // namespace
 
-Study converge(const Scene& s, const SolveOptions& o, const MetricFn& metrics,
-               const std::set<std::string>& stop_on, int first_level, const LevelCache* cache) {
+Study converge_with(const SolverFactory& make, const Scene& s, const SolveOptions& o,
+                    const MetricFn& metrics, const std::set<std::string>& stop_on,
+                    int first_level, const LevelCache* cache) {
   const auto t0 = std::chrono::steady_clock::now();
   Study st;
   st.gated = stop_on;
   st.corners = singular_corners(s, o.plane_strain);
-  LazySolver solver{s, o, nullptr};
+  LazySolver solver{make, s, o, nullptr};
   solver.quiet.vtu_path.clear();
   if (o.adaptive) cache = nullptr;  // an adaptive mesh depends on the solutions before it
   const StudyPlan p{s, o, metrics, stop_on, first_level, cache};

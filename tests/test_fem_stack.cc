@@ -78,11 +78,14 @@ TEST(FemStack, AmgStaticSolveLoadsItsOwnLibraryOnly) {
 }
 
 // The control: a run with the FEM does load it (through dlopen, on its first solve), and its
-// answer is the one the combined run gives (Cli.OnlyFemIsTheCombinedRunsFem).
+// answer is the one the combined run gives (Cli.OnlyFemIsTheCombinedRunsFem). Without the FEM
+// cache: a run whose levels are all cached solves nothing and loads nothing
+// (FemCache.AWarmCacheLoadsNoFemLibrary), and other tests warm the build's cache.
 TEST(FemStack, FemRunLoadsTheFemLibrary) {
   const fs::path out = bbm::test::fresh_dir("bbm_stack_fem_");
-  const Traced t =
-      traced("run " + kScene + " --only fem --quiet --set fem.refinements=2 --out " + out.string());
+  const Traced t = traced("run " + kScene +
+                          " --only fem --quiet --no-fem-cache --set fem.refinements=2 --out " +
+                          out.string());
   EXPECT_LE(t.code, 1);
   EXPECT_TRUE(loads(t, "dynamically loaded by")) << t.loader.substr(0, 2000);
   EXPECT_TRUE(loads(t, "libbbm_fem.so"));
