@@ -218,6 +218,50 @@ TEST_F(FemCacheCorruption, UnwritableCacheFolderIsNoCache) {
   EXPECT_EQ(r.vtu, truth_->vtu);
 }
 
+// Issue 25, item 5: a serial run whose every FEM level (and the finest .vtu) is in the cache
+// never loads libbbm_fem.so (deal.II and ~200 libraries: 0.3-0.6 CPU-seconds of dynamic linking,
+// bench/freefem/README.md "Start-up"), and says bitwise what the run that solved them said; the
+// loader's own trace (LD_DEBUG=files, as tests/test_fem_stack.cc) says what was loaded.
+TEST(FemCache, AWarmCacheLoadsNoFemLibrary) {
+  const fs::path root = fresh_dir("bbm_cache_lazy_"), cache = root / "cache", out = root / "out";
+  struct Run {
+    int code = -1;
+    std::string trace;
+    nlohmann::json results;  // without wall times and cache counts
+    std::string vtu;
+  };
+  const auto run = [&](const std::string& tag) {  // the DEM and the FEM, three FEM levels
+    const fs::path err = root / (tag + ".err");
+    const std::string cmd = "LD_DEBUG=files " + std::string(BBM_CLI) + " run " BBM_SOURCE_DIR
+                            "/cases/fixed_beam_s050.toml --set fem.refinements=2 --quiet "
+                            "--out " + out.string() + " --fem-cache " + cache.string() +
+                            " >/dev/null 2>" + err.string();
+    const int status = std::system(cmd.c_str());
+    Run r;
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.trace = slurp(err);
+    std::ifstream in(out / "results.json");
+    if (in) r.results = numbers(nlohmann::json::parse(in));
+    r.vtu = slurp(out / "fem_fixed_beam_s050.vtu");
+    return r;
+  };
+  const Run cold = run("cold");  // solves, so it loads the library
+  EXPECT_NE(cold.trace.find("libbbm_fem.so"), std::string::npos) << cold.trace.substr(0, 2000);
+  EXPECT_NE(cold.trace.find("file=libdeal"), std::string::npos);
+  ASSERT_EQ(entries(cache, ".bin").size(), 3u);  // the three levels it solved
+  ASSERT_EQ(entries(cache, ".vtu").size(), 1u);
+  const Run warm = run("warm");
+  EXPECT_EQ(warm.trace.find("libbbm_fem"), std::string::npos) << warm.trace.substr(0, 2000);
+  EXPECT_EQ(warm.trace.find("libdeal"), std::string::npos);
+  EXPECT_EQ(warm.trace.find("libmpi"), std::string::npos);
+  EXPECT_TRUE(warm.trace.find("libc.so") != std::string::npos) << "the trace itself works";
+  EXPECT_EQ(warm.code, cold.code);  // 1: fem.refinements = 2 leaves values unconverged
+  ASSERT_FALSE(cold.results.is_null());
+  EXPECT_EQ(warm.results, cold.results);
+  EXPECT_FALSE(cold.vtu.empty());
+  EXPECT_EQ(warm.vtu, cold.vtu);
+}
+
 // The column calibration's cache: a forged lambda* (the issue's 1.9, which once gave a
 // deflection of 0.101 mm for 0.398 mm with exit 0) is never taken, whatever the file says.
 TEST(CalibrationCache, ForgedOrCorruptEntriesAreRecalibrated) {
