@@ -59,7 +59,7 @@ set_source_files_properties(cases/files.cc PROPERTIES
 # the suite builds beside any ParaView: README, "ParaView").
 add_library(bbm_dem dem/packing.cc dem/model.cc dem/model_solve.cc dem/supports.cc dem/metrics.cc dem/calibrate.cc
   dem/explicit.cc dem/bond_kernel.cc dem/integrate.cc dem/explicit_run.cc
-  dem/spectrum.cc dem/omega_min.cc dem/vtk_output.cc dem/run.cc
+  dem/spectrum.cc dem/omega_min.cc dem/vtk_output.cc dem/vtk_supports.cc dem/windows.cc dem/run.cc
   dem/stress.cc dem/diagnostics.cc dem/spd_factor.cc
   dem/homogenise.cc dem/policy.cc dem/blocks.cc dem/static_amg.cc dem/force_bounds.cc
   dem/section.cc)
@@ -114,7 +114,8 @@ add_dependencies(bbm_fem_stack bbm_fem)
 # and gates (compare/README.md); it reaches the FEM solver only through bbm_fem_stack.
 add_library(bbm_compare compare/compare.cc compare/questions.cc compare/answer_dem.cc
   compare/answer_fem.cc compare/gates.cc compare/requirements.cc compare/bars.cc compare/fields.cc
-  compare/extremes.cc compare/resultants.cc compare/fem_warnings.cc compare/vtm.cc)
+  compare/extremes.cc compare/resultants.cc compare/fem_warnings.cc compare/vtm.cc
+  compare/dem_vtk.cc)
 target_link_libraries(bbm_compare PUBLIC bbm_dem bbm_fem_stack nlohmann_json::nlohmann_json)
 # compare/report: results.json, CSV, Markdown tables, SVG, output folders (compare/report/README.md).
 add_library(bbm_report compare/report/report.cc compare/report/case_json.cc compare/report/tables.cc

@@ -1,6 +1,7 @@
 #include "compare/fields.h"
 
 #include "cases/supports.h"
+#include "dem/windows.h"
 
 #include <Eigen/Dense>
 #include <algorithm>
@@ -150,10 +151,8 @@ WindowedDem windowed_dem(const Scene& s, const dem::Model& m, const dem::Result*
                          const std::map<std::string, int>& bands) {
   WindowedDem w;
   const dem::Particles& p = m.particles;
-  const auto cell = dem::primitive_cell(m);
-  // Two primitive cells each way: the smallest box centred on a disc whose part inside the body
-  // is still a union of whole cells at an edge and a corner (dem/README.md, "Windows").
-  w.windows = dem::coarse_windows(m, 2.0 * cell[0], 2.0 * cell[1]);
+  // Two primitive cells each way (dem/windows.h: the DEM's VTK files show the same windows).
+  w.windows = dem::comparison_windows(m);
   if (r) w.field = dem::window_stress(m, r->consistent, w.windows);
   for (const auto& [name, k] : bands) {
     w.bands[name] = fibre_band(m, k);

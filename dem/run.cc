@@ -243,7 +243,7 @@ DemRun run_dem(const Scene& scene, double lambda, const DemRunOptions& o) {
   run.warnings = warnings(scene, run.model, lambda);
   if (run.explicit_details)
     for (const std::string& w : explicit_warnings(*run.explicit_details)) run.warnings.push_back(w);
-  if (vtk && !run.result.stress.xx.empty()) {  // nothing finite to write after a blow-up
+  if (vtk && o.final_vtp && !run.result.stress.xx.empty()) {  // nothing finite after a blow-up
     const Eigen::VectorXd v = run.explicit_details ? run.explicit_details->velocity
                                                    : Eigen::VectorXd();
     write_vtp(path_in(o.vtk_dir, stem + ".vtp"), run.model, run.result, v);

@@ -15,6 +15,9 @@ struct DemRunOptions {
   int threads = 1;
   std::string vtk_dir;      // empty: no VTK; else <vtk_dir>/<prefix>.vtp (final state)
   std::string vtk_prefix;   // file name stem, e.g. "dem_fixed_beam"
+  // False: the caller writes the final state's .vtp itself (compare/ does, with the window
+  // stress it computes anyway and the FEM's values: compare/dem_vtk.h); frames are written here.
+  bool final_vtp = true;
   // Explicit: also a frame every N steps, from the state at rest (t = 0) to the last step, and
   // <prefix>.pvd over them.
   long frame_every = 0;
