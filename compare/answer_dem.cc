@@ -14,6 +14,7 @@ dem::DemRun run_dem_side(const Scene& s, double lambda, const CompareOptions& o)
   if (!o.out_dir.empty()) {
     dro.vtk_dir = o.out_dir;
     if (dro.vtk_prefix.empty()) dro.vtk_prefix = "dem_" + s.name;
+    dro.final_vtp = false;  // compare_case writes it, with the window stress (compare/dem_vtk.h)
   }
   dem::DemRun run;
   if (o.run_dem) {

@@ -10,6 +10,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "compare/dem_vtk.h"
 #include "compare/fem_warnings.h"
 #include "compare/phases.h"
 #include "compare/vtm.h"
@@ -127,17 +128,35 @@ void pair_extremes(const Places& at, const FemFields& fields, CaseComparison& c)
   }
 }
 
-// The ParaView bundle of the gated lambda: the DEM's final state and the FEM field (under MPI
-// every rank's piece, listed in one multi-piece block: ParaView cannot read a .pvtu inside a
-// .vtm). Returns the .vtm's path, or "" when none is written.
-std::string write_bundle(const Scene& s, double lambda, const CompareOptions& o,
-                         const CaseComparison& c) {
-  if (o.out_dir.empty() || fem::stack::rank() != 0 || c.fem.files.empty() ||
-      lambda != s.dem.lambda())
-    return "";
+// The DEM's files (compare/dem_vtk.h), into the case's file lists: after the DEM's own frames,
+// where the DEM run used to put its final .vtp. Returns their paths (.vtp, supports), or none.
+std::vector<std::string> dem_files(const Scene& s, const CompareOptions& o, const Places& at,
+                                   const DemVtkInput& in, CaseComparison& c) {
+  if (!o.run_dem || !at.dem_answered) return {};
+  const std::vector<std::string> f = write_dem_vtk(in, o.out_dir, dem_stem(s, o.dem));
+  c.dem.files.insert(c.dem.files.end(), f.begin(), f.end());
+  c.files.insert(c.files.begin() + static_cast<long>(c.dem.files.size() - f.size()), f.begin(),
+                 f.end());
+  return f;
+}
+
+// Whether this comparison writes the ParaView bundle: the gated lambda's, with the FEM's files.
+bool bundles(const Scene& s, double lambda, const CompareOptions& o, const CaseComparison& c) {
+  return !o.out_dir.empty() && fem::stack::rank() == 0 && !c.fem.files.empty() &&
+         lambda == s.dem.lambda();
+}
+
+// The ParaView bundle of the gated lambda: the DEM's final state and its supports, moved up
+// kDemOffsetHeights body heights (their FieldData says so), and the FEM field in its own
+// coordinates (under MPI every rank's piece, listed in one multi-piece block: ParaView cannot
+// read a .pvtu inside a .vtm). Returns the .vtm's path.
+std::string write_bundle(const Scene& s, const std::vector<std::string>& dem,
+                         const CompareOptions& o, const CaseComparison& c) {
   std::vector<VtmBlock> blocks;
-  if (!c.dem.files.empty())
-    blocks.push_back({"dem", {fs::path(c.dem.files.back()).filename().string()}});
+  if (dem.size() == 2) {
+    blocks.push_back({"dem", {fs::path(dem[0]).filename().string()}});
+    blocks.push_back({"supports", {fs::path(dem[1]).filename().string()}});
+  }
   const std::string stem = fs::path(c.fem.files.front()).stem().string();
   VtmBlock fem{"fem", {}};
   if (c.fem.finest.ranks > 1) {
@@ -174,8 +193,14 @@ void compare_fem(const Scene& s, double lambda, const CompareOptions& o, const P
                                         c.fem.metrics.at(k).value, c.fem_verdicts.at(k));
   judge_fields(bars, at, fa.fields, c);
   if (at.dem_answered) pair_extremes(at, fa.fields, c);
-  const std::string vtm = write_bundle(s, lambda, o, c);
-  if (!vtm.empty()) c.files.push_back(vtm);
+  // The FEM's values beside the DEM's in its file; not under MPI, where a rank's sampler holds
+  // its own piece of the mesh only.
+  const bool serial = fem::stack::size() == 1;
+  const bool bundle = bundles(s, lambda, o, c);
+  const DemVtkInput in{s, c.dem, at.windows, serial ? &fa.fields : nullptr,
+                       serial ? &c.fem.finest.sampler : nullptr, bundle};
+  const std::vector<std::string> dem = dem_files(s, o, at, in, c);
+  if (bundle) c.files.push_back(write_bundle(s, dem, o, c));
 }
 
 }  // namespace
@@ -198,7 +223,10 @@ CaseComparison compare_case(const Scene& s, double lambda, const CompareOptions&
   c.dem_metrics = std::move(da.metrics);
   c.dem_verdicts = std::move(da.verdicts);
   c.analytic = closed_forms(s, at.probes);
-  if (o.run_fem && s.compare.run_fem) compare_fem(s, lambda, o, at, da.bars, c);
+  if (o.run_fem && s.compare.run_fem)
+    compare_fem(s, lambda, o, at, da.bars, c);
+  else
+    dem_files(s, o, at, DemVtkInput{s, c.dem, at.windows}, c);
   for (const Gate& g : s.gates) c.gates.push_back(judge_gate(s, g, c, o));
   c.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return c;
