@@ -8,26 +8,34 @@ The script uses VTK's own modules (vtkmodules), which ParaView's pvbatch/pvpytho
 python3-vtk9 both provide; on bookworm the two cannot be installed together (README, "ParaView"),
 so the suite draws its pictures with whichever is there.
 
-The .vtm written by `bbm run` / `bbm verify` holds the block "dem" (.vtp: particles as points
-with vertex cells and a radius_m array, bonds as lines) and the block "fem" (.vtu, or under MPI
-one piece per rank), in the same coordinates, fields in SI units (names end in _m, _Pa). The DEM
-is drawn as discs scaled by radius_m; both are warped by displacement_m with one scale, stated
-in the picture; the FEM is drawn below the DEM. The colour scale is set by the DEM's particle
-stresses (the FEM's corner and load-introduction values are singular and would wash everything
-out); when the FEM's range goes beyond it, the picture says so. Exit 1 when nothing was drawn.
+The .vtm written by `bbm run` / `bbm verify` holds the block "dem" (.vtp: each particle a
+polygon of its disc with cell data, bonds as lines), the block "supports" (.vtp: a vertex per
+held particle with reaction_N, per load share with load_N, a line per bearing plate) and the
+block "fem" (.vtu, or under MPI one piece per rank), fields in SI units (names end in _m, _Pa).
+The DEM's blocks are written kDemOffsetHeights body heights above the FEM (FieldData offset_m);
+the script takes that offset back out and lays the two out itself. The DEM is coloured by the
+stress the report compares (sigma_xx_Pa: the consistent stress over each particle's window),
+the FEM by its own field; both are warped by displacement_m with one scale, stated in the
+picture; the FEM is drawn below the DEM. Loads (blue) and the DEM's reactions (red) are arrows
+ending at their points, each set scaled to its largest, stated in the picture; the held particles
+are black triangles and the bearing plates thick grey lines. The colour scale is set by the
+DEM's window stresses (the FEM's corner and load-introduction values are singular and would wash
+everything out); when the FEM's range goes beyond it, the picture says so. Exit 1 when nothing was drawn.
 """
 import sys
+
+import numpy as np
 
 import vtkmodules.vtkInteractionStyle  # noqa: F401  (registers the rendering factories)
 import vtkmodules.vtkRenderingFreeType  # noqa: F401
 import vtkmodules.vtkRenderingOpenGL2  # noqa: F401
 from vtkmodules.util.numpy_support import numpy_to_vtk, vtk_to_numpy
-from vtkmodules.vtkCommonDataModel import vtkCompositeDataSet, vtkMultiPieceDataSet
+from vtkmodules.vtkCommonDataModel import vtkCompositeDataSet, vtkMultiPieceDataSet, vtkPolyData
 from vtkmodules.vtkCommonTransforms import vtkTransform
 from vtkmodules.vtkFiltersCore import vtkAppendFilter, vtkGlyph3D
 from vtkmodules.vtkFiltersGeneral import vtkTransformFilter, vtkWarpVector
 from vtkmodules.vtkFiltersGeometry import vtkGeometryFilter
-from vtkmodules.vtkFiltersSources import vtkRegularPolygonSource
+from vtkmodules.vtkFiltersSources import vtkArrowSource, vtkRegularPolygonSource
 from vtkmodules.vtkIOImage import vtkPNGWriter
 from vtkmodules.vtkIOXML import vtkXMLMultiBlockDataReader
 from vtkmodules.vtkRenderingAnnotation import vtkScalarBarActor
@@ -62,16 +70,131 @@ def blocks(vtm):
     return out
 
 
-def with_mpa(data, name="sigma_xx_Pa"):
-    arr = data.GetPointData().GetArray(name)
+def with_mpa(data, cells=False, name="sigma_xx_Pa"):
+    attrs = data.GetCellData() if cells else data.GetPointData()
+    arr = attrs.GetArray(name)
     if arr is None:
         raise SystemExit("paraview_case: no %s array in the %s block" % (name, data.GetClassName()))
     v = vtk_to_numpy(arr) * 1e-6
     a = numpy_to_vtk(v.copy(), deep=1)
     a.SetName("sigma_xx_MPa")
-    data.GetPointData().AddArray(a)
-    data.GetPointData().SetActiveScalars("sigma_xx_MPa")
+    attrs.AddArray(a)
+    attrs.SetActiveScalars("sigma_xx_MPa")
     return float(v.min()), float(v.max())
+
+
+def unshifted(data):
+    """The block moved back by its FieldData offset_m (the .vtm's side-by-side placement)."""
+    off = data.GetFieldData().GetArray("offset_m")
+    if off is None:
+        return data
+    t = vtkTransform()
+    t.Translate(*[-off.GetComponent(0, c) for c in range(3)])
+    return transformed(data, t)
+
+
+def transformed(data, t):
+    tf = vtkTransformFilter()
+    tf.SetInputData(data)
+    tf.SetTransform(t)
+    tf.Update()
+    return tf.GetOutput()
+
+
+def discs(dem):
+    """The particles' polygons alone, with their cell arrays (the bonds' lines come first in
+    the .vtp's cells: cell nb + k is particle k)."""
+    nb = dem.GetNumberOfLines()
+    out = vtkPolyData()
+    out.SetPoints(dem.GetPoints())
+    out.SetPolys(dem.GetPolys())
+    out.GetPointData().ShallowCopy(dem.GetPointData())
+    cd = dem.GetCellData()
+    for k in range(cd.GetNumberOfArrays()):
+        a = cd.GetArray(k)
+        if a is None:
+            continue
+        v = vtk_to_numpy(a)[nb:]
+        c = numpy_to_vtk(v.copy(), deep=1)
+        c.SetName(a.GetName())
+        out.GetCellData().AddArray(c)
+    return out
+
+
+def arrows(ren, sup, name, length, color, dy=0.0):
+    """Arrows of the vectors `name` ending at their points, the largest `length` long; returns
+    the largest vector's magnitude [N]."""
+    pts = vtk_to_numpy(sup.GetPoints().GetData())
+    v = vtk_to_numpy(sup.GetPointData().GetArray(name))
+    mag = (v ** 2).sum(axis=1) ** 0.5
+    big = float(mag.max()) if len(mag) else 0.0
+    if big <= 0:
+        return 0.0
+    src = vtkArrowSource()
+    src.SetTipLength(0.3)
+    src.SetTipRadius(0.12)
+    src.SetShaftRadius(0.04)
+    for q in range(len(mag)):
+        if mag[q] <= 1e-9 * big:
+            continue
+        t = vtkTransform()
+        t.Translate(pts[q][0], pts[q][1] + dy, 0.0)
+        t.RotateZ(float(np.degrees(np.arctan2(v[q][1], v[q][0]))))
+        t.Scale(length * mag[q] / big, length * mag[q] / big, 1.0)
+        t.Translate(-1.0, 0.0, 0.0)  # the tip at the point
+        t.Update()
+        tf = vtkTransformFilter()
+        tf.SetInputConnection(src.GetOutputPort())
+        tf.SetTransform(t)
+        mp = vtkPolyDataMapper()
+        mp.SetInputConnection(tf.GetOutputPort())
+        mp.ScalarVisibilityOff()
+        a = vtkActor()
+        a.SetMapper(mp)
+        a.GetProperty().SetColor(*color)
+        ren.AddActor(a)
+    return big
+
+
+def supports(ren, sup, size, dy=0.0):
+    """The held particles as black triangles and the bearing plates as thick grey lines."""
+    kind = vtk_to_numpy(sup.GetCellData().GetArray("marker"))
+    pts = vtk_to_numpy(sup.GetPoints().GetData())
+    held = vtk_to_numpy(sup.GetPointData().GetArray("particle"))
+    load = vtk_to_numpy(sup.GetPointData().GetArray("load_N"))
+    tri = vtkRegularPolygonSource()
+    tri.SetNumberOfSides(3)
+    tri.SetRadius(size)
+    for q in range(len(pts)):
+        if held[q] < 0 or abs(load[q]).sum() > 0:
+            continue
+        t = vtkTransform()
+        t.Translate(pts[q][0], pts[q][1] + dy, 0.01)
+        t.RotateZ(90.0)
+        tf = vtkTransformFilter()
+        tf.SetInputConnection(tri.GetOutputPort())
+        tf.SetTransform(t)
+        mp = vtkPolyDataMapper()
+        mp.SetInputConnection(tf.GetOutputPort())
+        mp.ScalarVisibilityOff()
+        a = vtkActor()
+        a.SetMapper(mp)
+        a.GetProperty().SetColor(0.0, 0.0, 0.0)
+        ren.AddActor(a)
+    if sup.GetNumberOfLines() > 0 and (kind == 2).any():
+        lines = vtkPolyData()
+        lines.SetPoints(sup.GetPoints())
+        lines.SetLines(sup.GetLines())
+        t = vtkTransform()
+        t.Translate(0.0, dy, 0.02)
+        mp = vtkPolyDataMapper()
+        mp.SetInputData(transformed(lines, t))
+        mp.ScalarVisibilityOff()
+        a = vtkActor()
+        a.SetMapper(mp)
+        a.GetProperty().SetColor(0.35, 0.35, 0.35)
+        a.GetProperty().SetLineWidth(6)
+        ren.AddActor(a)
 
 
 def warped(data, scale):
@@ -95,6 +218,9 @@ def text(ren, s, x, y, size=22, bold=False, color=(0, 0, 0)):
 
 def main(vtm, png):
     b = blocks(vtm)
+    for k in ("dem", "supports"):
+        if k in b:
+            b[k] = unshifted(b[k])
     if "dem" not in b and "fem" not in b:
         print("paraview_case: %s: no dem or fem block with points: nothing to draw" % vtm)
         return 1
@@ -103,7 +229,7 @@ def main(vtm, png):
     W, H = x1 - x0, y1 - y0
     # One deformation scale for both: the largest displacement drawn as a tenth of the depth.
     umax = 0.0
-    for d in b.values():
+    for d in (b[k] for k in ("dem", "fem") if k in b):
         u = vtk_to_numpy(d.GetPointData().GetArray("displacement_m"))
         umax = max(umax, float(abs(u).max()))
     scale = 0.1 * H / umax if umax > 0 else 1.0
@@ -114,7 +240,8 @@ def main(vtm, png):
     lut = vtkColorTransferFunction()  # cool to warm, symmetric about zero
     lo_dem = hi_dem = 0.0
     if "dem" in b:
-        lo_dem, hi_dem = with_mpa(b["dem"])
+        b["dem"] = discs(b["dem"])
+        lo_dem, hi_dem = with_mpa(b["dem"], cells=True)
     lo_fem = hi_fem = 0.0
     if "fem" in b:
         lo_fem, hi_fem = with_mpa(b["fem"])
@@ -126,32 +253,27 @@ def main(vtm, png):
     lut.AddRGBPoint(m, 0.71, 0.016, 0.15)
     lut.ClampingOn()
 
-    gap = 0.45 * H
+    # Room between the two for the load arrows (0.3 H) above each body and the reactions below
+    # the DEM's.
+    gap = 0.9 * H
     if "dem" in b:
-        dem = warped(b["dem"], scale)
-        disc = vtkRegularPolygonSource()
-        disc.SetNumberOfSides(16)
-        disc.SetRadius(1.0)
-        dem.GetPointData().SetActiveScalars("radius_m")
-        g = vtkGlyph3D()
-        g.SetInputData(dem)
-        g.SetSourceConnection(disc.GetOutputPort())
-        g.SetScaleModeToScaleByScalar()
-        g.SetScaleFactor(1.0)
-        g.SetColorModeToColorByScalar()
-        g.Update()
-        glyphs = g.GetOutput()
-        # Glyph copies the active scalars (the radius): put the stress back on every disc.
-        glyphs.GetPointData().SetActiveScalars("sigma_xx_MPa")
         mp = vtkPolyDataMapper()
-        mp.SetInputData(glyphs)
+        mp.SetInputData(warped(b["dem"], scale))
         mp.SetLookupTable(lut)
-        mp.SetScalarModeToUsePointFieldData()
+        mp.SetScalarModeToUseCellFieldData()
         mp.SelectColorArray("sigma_xx_MPa")
         mp.UseLookupTableScalarRangeOn()
         a = vtkActor()
         a.SetMapper(mp)
         ren.AddActor(a)
+    forces = ""
+    if "supports" in b:
+        sup = b["supports"]
+        for dy in ([0.0] if "dem" in b else []) + ([-(H + gap)] if "fem" in b else []):
+            supports(ren, sup, 0.04 * H, dy)
+            q = arrows(ren, sup, "load_N", 0.3 * H, (0.1, 0.3, 0.9), dy)
+        r = arrows(ren, sup, "reaction_N", 0.3 * H, (0.85, 0.1, 0.1)) if "dem" in b else 0.0
+        forces = "arrows: loads (blue, largest %.3g N), DEM reactions (red, largest %.3g N)" % (q, r)
     if "fem" in b:
         fem = warped(b["fem"], scale)
         t = vtkTransform()
@@ -217,11 +339,13 @@ def main(vtm, png):
     text(ren, "%s: sigma_xx [MPa], deformation x %g" % (name, scale), 20, HEIGHT - 40, 26, True)
     left = display_x(x0)
     if "dem" in b:
-        text(ren, "DEM-BBM: particles (eq. 10 stress), discs of their radius", left,
-             display_y(y1) + 12)
+        text(ren, "DEM-BBM: particles coloured by the stress the report compares (consistent "
+             "stress over each particle's window)", left, display_y(y1 + 0.32 * H) + 8)
     if "fem" in b:
         text(ren, "FEM reference: plane elasticity, finest level of its convergence study", left,
-             display_y(y1 - (H + gap)) + 12)
+             display_y(y1 + 0.32 * H - (H + gap)) + 8)
+    if forces:
+        text(ren, forces, 20, 50, 20)
     if "fem" in b and (lo_fem < -m * (1 + 1e-9) or hi_fem > m * (1 + 1e-9)):
         text(ren, "FEM range [%.2f, %.2f] MPa goes beyond the scale, which the DEM's +-%.2f MPa "
              "sets: the FEM's colours are clipped there" % (lo_fem, hi_fem, m), 20, 20, 20,
