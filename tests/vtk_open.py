@@ -60,12 +60,88 @@ def block_names(mb):
     return [mb.GetMetaData(k).Get(vtkCompositeDataSet.NAME()) for k in range(mb.GetNumberOfBlocks())]
 
 
+def values(data, name):
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    return vtk_to_numpy(data.GetArray(name))
+
+
+def check_dem_block(dem, res):
+    """The DEM's .vtp of a comparison: a 24-gon per particle (cells after the bonds' lines),
+    the window stress the report compares as sigma_*_Pa, eq. (10) beside it, the FEM asked at
+    the same windows and centres, and DEM - FEM."""
+    import numpy as np
+    n, nb = res["dem"]["particles"], res["dem"]["bonds"]
+    check(dem.GetNumberOfPoints() == 25 * n, "DEM: a centre and 24 corners per particle")
+    check(dem.GetNumberOfPolys() == n and dem.GetNumberOfVerts() == 0,
+          "DEM: a polygon cell per particle")
+    check(dem.GetNumberOfLines() == nb, "DEM: a line per bond")
+    cd = dem.GetCellData()
+    want = {"radius_m", "rotation_rad", "velocity_m_s", "sigma_xx_Pa", "sigma_yy_Pa",
+            "tau_xy_Pa", "von_mises_Pa", "sigma_xx_eq10_Pa", "sigma_yy_eq10_Pa",
+            "tau_xy_eq10_Pa", "von_mises_eq10_Pa", "sigma_xx_particle_Pa", "window_centre",
+            "fem_sigma_xx_Pa", "fem_sigma_yy_Pa", "fem_tau_xy_Pa", "dem_minus_fem_sigma_xx_Pa",
+            "dem_minus_fem_sigma_yy_Pa", "dem_minus_fem_tau_xy_Pa", "fem_displacement_m",
+            "dem_minus_fem_displacement_m"}
+    check(want <= array_names(cd), "DEM cell arrays: window stress, eq. (10), FEM, DEM - FEM")
+    check({"cell_kind", "normal_force_N", "bond_sigma_max_Pa", "broken"} <= array_names(cd),
+          "DEM cell arrays of the bonds carry units")
+    check("displacement_m" in array_names(dem.GetPointData()), "DEM point data: displacement_m")
+    d = values(dem.GetPointData(), "displacement_m")[:n]
+    uy = float(abs(d[:, 1]).max()) * 1e3
+    check(uy == res["dem"]["metrics"]["uy_max_mm"],
+          "DEM: max |u_y| read back equals results.json uy_max_mm exactly (%r)" % uy)
+    # The file holds the stress the report compares: its largest sigma_xx is the DEM's
+    # sx_max_mpa (the consistent stress over windows), not eq. (10)'s.
+    sx = values(cd, "sigma_xx_Pa")[nb:]
+    check(float(np.nanmax(sx)) * 1e-6 == res["dem"]["metrics"]["sx_max_mpa"],
+          "DEM: max sigma_xx_Pa is results.json's sx_max_mpa")
+    check(float(np.nanmax(values(cd, "sigma_xx_eq10_Pa")[nb:])) * 1e-6 ==
+          res["dem"]["metrics"]["sx_max_eq10_mpa"], "DEM: max sigma_xx_eq10_Pa is sx_max_eq10_mpa")
+    for c in ("sigma_xx", "sigma_yy", "tau_xy"):
+        dem_v, fem_v = values(cd, c + "_Pa")[nb:], values(cd, "fem_" + c + "_Pa")[nb:]
+        diff = values(cd, "dem_minus_fem_" + c + "_Pa")[nb:]
+        check(np.array_equal(diff, dem_v - fem_v, equal_nan=True),
+              "DEM: dem_minus_fem_%s_Pa = %s_Pa - fem_%s_Pa" % (c, c, c))
+    fu = values(cd, "fem_displacement_m")[nb:]
+    du = values(cd, "dem_minus_fem_displacement_m")[nb:]
+    check(np.array_equal(du[:, :2], d[:, :2] - fu[:, :2]),
+          "DEM: dem_minus_fem_displacement_m = DEM's at the centres - fem_displacement_m")
+
+
+def check_supports_block(sup, dem, scene_toml):
+    """The supports: a marker per held particle, a load marker per load share; statics: the
+    reactions are minus the applied load, which the scene states."""
+    import numpy as np
+    marker = values(sup.GetCellData(), "marker")
+    R = values(sup.GetPointData(), "reaction_N")
+    L = values(sup.GetPointData(), "load_N")
+    check((marker == 0).sum() > 0 and (marker == 1).sum() > 0,
+          "supports: markers of held particles and of loads")
+    total = None
+    try:
+        import tomllib
+        with open(scene_toml, "rb") as f:
+            t = tomllib.load(f)
+        right = t["loads"]["right"]
+        total = np.array(right.get("total_force") or
+                         [v * t["geometry"]["height"] for v in right["line_load"]])
+    except (ImportError, KeyError):
+        print("note: the scene's load not read (no tomllib): statics against the load markers")
+        total = L.sum(axis=0)[:2]
+    scale = float(np.hypot(*total))
+    check(np.allclose(L.sum(axis=0)[:2], total, rtol=0, atol=1e-9 * scale),
+          "supports: the load markers sum to the scene's load %s N" % total)
+    check(np.allclose(R.sum(axis=0)[:2], -total, rtol=0, atol=1e-9 * scale),
+          "supports: the reactions sum to minus the applied load (statics)")
+
+
 def main(bbm, src, work):
     shutil.rmtree(work, ignore_errors=True)
     os.makedirs(work)
     cases = os.path.join(src, "cases")
 
-    # 1. The serial bundle: DEM particles with vertex cells, bonds as lines, units in names.
+    # 1. The serial bundle: DEM particles as discs, bonds as lines, units in names; the
+    # supports; the FEM; the DEM's blocks beside the FEM's.
     out = os.path.join(work, "serial")
     check(run([bbm, "run", os.path.join(cases, "cantilever.toml"), "--quiet", "--out", out,
                "--set", "fem.refinements=3",
@@ -74,26 +150,25 @@ def main(bbm, src, work):
                "--set", "compare.allow_unconverged=true"]) == 0, "bbm run cantilever")
     res = json.load(open(os.path.join(out, "results.json")))[0]
     mb = read_vtm(os.path.join(out, "cantilever.vtm"))
-    check(mb is not None and mb.GetNumberOfBlocks() == 2, "serial .vtm: two blocks")
-    check(block_names(mb) == ["dem", "fem"], "serial .vtm: blocks named dem, fem")
-    dem, fem = mb.GetBlock(0), mb.GetBlock(1)
-    n, nb = res["dem"]["particles"], res["dem"]["bonds"]
-    check(dem.GetNumberOfPoints() == n, "DEM: a point per particle")
-    check(dem.GetNumberOfVerts() == n, "DEM: a vertex cell per particle")
-    check(dem.GetNumberOfLines() == nb, "DEM: a line per bond")
-    want = {"radius_m", "displacement_m", "rotation_rad", "velocity_m_s", "sigma_xx_Pa",
-            "sigma_yy_Pa", "tau_xy_Pa", "von_mises_Pa"}
-    check(want <= array_names(dem.GetPointData()), "DEM point arrays carry units")
-    check({"cell_kind", "normal_force_N", "bond_sigma_max_Pa", "broken"} <=
-          array_names(dem.GetCellData()), "DEM cell arrays carry units")
-    d = dem.GetPointData().GetArray("displacement_m")
-    uy = max(abs(d.GetComponent(k, 1)) for k in range(n)) * 1e3
-    check(uy == res["dem"]["metrics"]["uy_max_mm"],
-          "DEM: max |u_y| read back equals results.json uy_max_mm exactly (%r)" % uy)
+    check(mb is not None and mb.GetNumberOfBlocks() == 3, "serial .vtm: three blocks")
+    check(block_names(mb) == ["dem", "supports", "fem"],
+          "serial .vtm: blocks named dem, supports, fem")
+    dem, sup, fem = mb.GetBlock(0), mb.GetBlock(1), mb.GetBlock(2)
+    check_dem_block(dem, res)
+    check_supports_block(sup, dem, os.path.join(cases, "cantilever.toml"))
     check(fem.GetNumberOfCells() > 0 and {"displacement_m", "sigma_xx_Pa", "tau_xy_Pa"} <=
           array_names(fem.GetPointData()), "FEM block: cells and arrays with units")
     b = fem.GetBounds()
     check(abs(b[1] - 4.0) < 1e-12 and abs(b[3] - 0.5) < 1e-12, "FEM block: the body's rectangle")
+    # Side by side: the DEM's blocks 1.2 H above the FEM's, as their FieldData says.
+    H = b[3] - b[2]
+    for name, blk in (("dem", dem), ("supports", sup)):
+        off = blk.GetFieldData().GetArray("offset_m")
+        check(off is not None and abs(off.GetComponent(0, 1) - 1.2 * H) < 1e-12 and
+              off.GetComponent(0, 0) == 0.0, "%s block: offset_m = (0, 1.2 H, 0)" % name)
+    check(dem.GetBounds()[2] > b[3], "DEM block drawn above the FEM's (no overlap)")
+    check(dem.GetFieldData().GetAbstractArray("placement") is not None,
+          "DEM block: a FieldData string says where it is drawn")
     serial_cells = fem.GetNumberOfCells()
 
     # 2. Frames of an explicit run: a .pvd from t = 0 to the last step.
@@ -112,7 +187,7 @@ def main(bbm, src, work):
         r = vtkXMLPolyDataReader()
         r.SetFileName(os.path.join(out, f))
         r.Update()
-        if r.GetOutput().GetNumberOfPoints() != res["dem"]["particles"]:
+        if r.GetOutput().GetNumberOfPolys() != res["dem"]["particles"]:
             check(False, "frame %s opens" % f)
             break
     else:
