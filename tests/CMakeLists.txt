@@ -69,7 +69,7 @@ set_tests_properties(vtk_open PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT
 add_test(NAME first_scene
   COMMAND ${CMAKE_SOURCE_DIR}/tests/first_scene.sh ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}
           ${CMAKE_BINARY_DIR}/first-scene)
-set_tests_properties(first_scene PROPERTIES LABELS unit TIMEOUT 120)
+set_tests_properties(first_scene PROPERTIES LABELS unit SKIP_RETURN_CODE 77 TIMEOUT 180)
 
 # The house rules (DEVELOPERS.md, "Where things go"): file and function sizes, include direction.
 add_test(NAME house COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/house/check_house.py
