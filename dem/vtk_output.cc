@@ -88,7 +88,11 @@ struct ParticleCells {
 
 // The three stresses of each particle as cell arrays: the window stress the report compares
 // (sigma_*_Pa), the particle's own consistent stress (sigma_*_particle_Pa) and eq. (10)
-// (sigma_*_eq10_Pa), each with its von Mises value; and window_centre.
+// (sigma_*_eq10_Pa), each with its von Mises value; and window_centre. The default names carry
+// the window stress, not the per-particle consistent stress the windows sum: that one reads
+// about 2 lambda times the continuum's stress on the surface rows (their half cells carry
+// full-depth bonds; dem/README.md, "Windows"), so its extremes are not the report's, while a
+// window's are (the same windows: dem/windows.h).
 void stress_arrays(const Model& m, const Result& r, const VtpExtras& e, const ParticleCells& pc,
                    Appended& a, std::ostringstream& x, const char* in) {
   const size_t n = pc.n;

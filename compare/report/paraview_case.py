@@ -3,7 +3,8 @@ colour scale in MPa.
 
 Usage (headless, either Python that has VTK):
     xvfb-run -a pvbatch compare/report/paraview_case.py build/verify/fixed_beam.vtm out.png
-    xvfb-run -a python3 compare/report/paraview_case.py build/verify/fixed_beam.vtm out.png  # python3-vtk9
+    xvfb-run -a /usr/bin/python3 compare/report/paraview_case.py build/verify/fixed_beam.vtm out.png
+    (Debian's python3 with python3-vtk9; a python3 earlier on PATH, pyenv or conda, has no vtkmodules)
 The script uses VTK's own modules (vtkmodules), which ParaView's pvbatch/pvpython and Debian's
 python3-vtk9 both provide; on bookworm the two cannot be installed together (README, "ParaView"),
 so the suite draws its pictures with whichever is there.
