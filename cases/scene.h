@@ -281,12 +281,14 @@ struct Scene {
 // and MPI only for a FEM solve), so its process base is the DEM-only executable's (13 MiB
 // measured, 64 allowed); the FEM's includes those libraries (about 160 MiB). An explicit run
 // holds neither K nor a factor since its lowest frequency is found without one (issue 27,
-// dem/omega_min.h): 2.3 KiB per particle measured at 77k particles (190.8 MiB), 3 allowed.
+// dem/omega_min.h): 2.3 KiB per particle measured at 77k particles (190.8 MiB) while the VTK
+// writer held the whole file; 1.7 KiB (143.9 MiB) since it makes one array at a time (issue 28,
+// dem/vtk_xml.h), 2.5 allowed.
 struct MemoryModel {
   static constexpr double base_mib = 256.0;
   static constexpr double dem_base_mib = 64.0;
   static constexpr double per_particle_kib = 5.0;
-  static constexpr double explicit_per_particle_kib = 3.0;
+  static constexpr double explicit_per_particle_kib = 2.5;
   static double per_dof_kib(int degree, const std::string& solver) {
     return (1.5 + 0.6 * degree) * (solver == "umfpack" ? 2.0 : 1.0);
   }

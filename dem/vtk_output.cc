@@ -17,74 +17,72 @@ namespace {
 using vtk::Appended;
 using vtk::check_finite;
 
-// The points (centres, then each disc's corners) and their displacement: a corner moves with
-// its disc, u + theta e_z x (corner - centre), so Warp By Vector moves the discs rigidly.
-struct Geometry3 {
-  std::vector<double> pts, disp;
+// What the arrays are made from when the file is written (vtk_xml.h, Appended): the run, the
+// window stress, and which window stands for each particle.
+struct Source {
+  const Model& m;
+  const Result& r;
+  const Eigen::VectorXd& velocity;
+  const VtpExtras& e;
+  int sides;
+  size_t n, nb;
+  std::vector<Window> windows;
+  std::vector<std::array<double, 3>> ws;  // per window
+  std::vector<int> of;                    // particle -> window (-1: none)
+  // A particle's cell: VTK numbers a PolyData's cells verts, lines, polys, so the bonds' lines
+  // come first (cells 0 to nb - 1), then the particles' polygons (cell nb + k is particle k).
+  size_t at(size_t k) const { return nb + k; }
+  size_t points() const { return n * (1 + sides); }
+  // A cell array of the particles: NaN on every bond's cell (it does not describe a bond).
+  std::vector<double> cells(int components = 1) const {
+    return std::vector<double>((n + nb) * components, NAN);
+  }
 };
-Geometry3 points(const Model& m, const Result& r, const std::array<double, 2>& off, int sides) {
-  const Particles& p = m.particles;
-  const size_t n = p.size(), np = n * (1 + sides);
-  Geometry3 g;
-  g.pts.assign(3 * np, 0.0);
-  g.disp.assign(3 * np, 0.0);
+
+// The points: the centres (point k is particle k), then each disc's corners in turn, plus the
+// offset; and their displacement: a corner moves with its disc, u + theta e_z x (corner -
+// centre), so Warp By Vector moves the discs rigidly.
+std::vector<double> point_values(const Source& S, bool displacement) {
+  const Particles& p = S.m.particles;
+  std::vector<double> v(3 * S.points(), 0.0);
+  const auto& off = S.e.offset;
   auto put = [&](size_t q, double x, double y, double ux, double uy) {
-    g.pts[3 * q] = x + off[0];
-    g.pts[3 * q + 1] = y + off[1];
-    g.disp[3 * q] = ux;
-    g.disp[3 * q + 1] = uy;
+    v[3 * q] = displacement ? ux : x + off[0];
+    v[3 * q + 1] = displacement ? uy : y + off[1];
   };
-  for (size_t k = 0; k < n; ++k) {
-    const double ux = r.u[3 * k], uy = r.u[3 * k + 1], th = r.u[3 * k + 2];
+  for (size_t k = 0; k < S.n; ++k) {
+    const double ux = S.r.u[3 * k], uy = S.r.u[3 * k + 1], th = S.r.u[3 * k + 2];
     put(k, p.x[k], p.y[k], ux, uy);
-    for (int c = 0; c < sides; ++c) {
-      const double a = 2.0 * M_PI * c / sides;
+    for (int c = 0; c < S.sides; ++c) {
+      const double a = 2.0 * M_PI * c / S.sides;
       const double dx = p.r[k] * std::cos(a), dy = p.r[k] * std::sin(a);
-      put(n + k * sides + c, p.x[k] + dx, p.y[k] + dy, ux - th * dy, uy + th * dx);
+      put(S.n + k * S.sides + c, p.x[k] + dx, p.y[k] + dy, ux - th * dy, uy + th * dx);
     }
   }
-  return g;
-}
-
-// The particles' polygons through their corners and the bonds' lines between the centres.
-struct Topology {
-  std::vector<int64_t> pconn, poff, lconn, loff;
-};
-Topology topology(const Model& m, const Result& r, int sides) {
-  const size_t n = m.particles.size(), nb = r.bond_count;
-  const size_t per = sides;
-  Topology t;
-  t.pconn.resize(n * per);
-  t.poff.resize(n);
-  for (size_t k = 0; k < n; ++k) {
-    for (size_t c = 0; c < per; ++c)
-      t.pconn[k * per + c] = static_cast<int64_t>(n + k * per + c);
-    t.poff[k] = static_cast<int64_t>((k + 1) * per);
-  }
-  t.lconn.resize(2 * nb);
-  t.loff.resize(nb);
-  for (size_t b = 0; b < nb; ++b) {
-    t.lconn[2 * b] = m.bonds.i[b];
-    t.lconn[2 * b + 1] = m.bonds.j[b];
-    t.loff[b] = static_cast<int64_t>(2 * b + 2);
-  }
-  return t;
+  return v;
 }
 
 double von_mises(double a, double b, double t) {  // plane stress
   return std::sqrt(a * a - a * b + b * b + 3.0 * t * t);
 }
 
-// VTK numbers a PolyData's cells verts, lines, polys: the bonds' lines come first (cells 0 to
-// nb - 1), then the particles' polygons (cell nb + k is particle k). A cell array of the
-// particles is NaN on the bonds' cells (it does not describe a bond).
-struct ParticleCells {
-  size_t n, nb;
-  std::vector<double> make(int components) const {
-    return std::vector<double>((n + nb) * components, NAN);
+// One component (0 xx, 1 yy, 2 tau, 3 von Mises) of one of the particles' three stresses:
+// 0 the window stress the report compares, 1 the particle's own consistent stress, 2 eq. (10).
+std::vector<double> stress_values(const Source& S, int which, int component) {
+  std::vector<double> v = S.cells();
+  const ParticleStress& c = S.r.consistent;
+  for (size_t k = 0; k < S.n; ++k) {
+    std::array<double, 3> t{NAN, NAN, NAN};
+    if (which == 0 && S.of[k] >= 0 && static_cast<size_t>(S.of[k]) < S.ws.size())
+      t = S.ws[S.of[k]];
+    else if (which == 1 && c.xx.size() == S.n)
+      t = {c.xx[k], c.yy[k], c.txy(k)};
+    else if (which == 2)
+      t = {S.r.stress.xx[k], S.r.stress.yy[k], S.r.stress.txy(k)};
+    v[S.at(k)] = component < 3 ? t[component] : von_mises(t[0], t[1], t[2]);
   }
-  size_t at(size_t k) const { return nb + k; }
-};
+  return v;
+}
 
 // The three stresses of each particle as cell arrays: the window stress the report compares
 // (sigma_*_Pa), the particle's own consistent stress (sigma_*_particle_Pa) and eq. (10)
@@ -93,104 +91,117 @@ struct ParticleCells {
 // about 2 lambda times the continuum's stress on the surface rows (their half cells carry
 // full-depth bonds; dem/README.md, "Windows"), so its extremes are not the report's, while a
 // window's are (the same windows: dem/windows.h).
-void stress_arrays(const Model& m, const Result& r, const VtpExtras& e, const ParticleCells& pc,
-                   Appended& a, std::ostringstream& x, const char* in) {
-  const size_t n = pc.n;
-  std::vector<std::array<double, 3>> ws = e.window_stress;
-  const std::vector<Window> windows = comparison_windows(m);
-  if (ws.empty() && r.consistent.xx.size() == n && !windows.empty())
-    ws = window_stress(m, r.consistent, windows);
-  const std::vector<int> of = particle_windows(m, windows);
-  struct Field {
-    const char* suffix;
-    std::vector<double> xx, yy, xy, vm;
-  };
-  Field f[3] = {{"", pc.make(1), pc.make(1), pc.make(1), pc.make(1)},
-                {"_particle", pc.make(1), pc.make(1), pc.make(1), pc.make(1)},
-                {"_eq10", pc.make(1), pc.make(1), pc.make(1), pc.make(1)}};
-  std::vector<double> centre = pc.make(1);
-  auto set = [&](Field& g, size_t k, double s, double t, double u) {
-    const size_t c = pc.at(k);
-    g.xx[c] = s;
-    g.yy[c] = t;
-    g.xy[c] = u;
-    g.vm[c] = von_mises(s, t, u);
-  };
-  for (size_t k = 0; k < n; ++k) {
-    const int w = of[k];
-    if (w >= 0 && static_cast<size_t>(w) < ws.size()) {
-      set(f[0], k, ws[w][0], ws[w][1], ws[w][2]);
-      centre[pc.at(k)] = windows[w].centre;
-    } else {
-      centre[pc.at(k)] = -1;
-    }
-    if (r.consistent.xx.size() == n)
-      set(f[1], k, r.consistent.xx[k], r.consistent.yy[k], r.consistent.txy(k));
-    set(f[2], k, r.stress.xx[k], r.stress.yy[k], r.stress.txy(k));
-  }
-  for (const Field& g : f) {
-    const std::string s = g.suffix;
-    a.array(x, "Float64", "sigma_xx" + s + "_Pa", 1, g.xx, in);
-    a.array(x, "Float64", "sigma_yy" + s + "_Pa", 1, g.yy, in);
-    a.array(x, "Float64", "tau_xy" + s + "_Pa", 1, g.xy, in);
-    a.array(x, "Float64", "von_mises" + s + "_Pa", 1, g.vm, in);
-  }
-  a.array(x, "Float64", "window_centre", 1, centre, in);
+void stress_arrays(const Source& S, Appended& a, std::ostringstream& x, const char* in) {
+  const size_t nc = S.n + S.nb;
+  const char* suffix[3] = {"", "_particle", "_eq10"};
+  const char* name[4] = {"sigma_xx", "sigma_yy", "tau_xy", "von_mises"};
+  for (int w = 0; w < 3; ++w)
+    for (int c = 0; c < 4; ++c)
+      a.array<double>(x, "Float64", std::string(name[c]) + suffix[w] + "_Pa", 1, nc,
+                      [&S, w, c] { return stress_values(S, w, c); }, in);
+  a.array<double>(x, "Float64", "window_centre", 1, nc, [&S] {
+    std::vector<double> v = S.cells();
+    for (size_t k = 0; k < S.n; ++k)
+      v[S.at(k)] = S.of[k] >= 0 ? S.windows[S.of[k]].centre : -1;
+    return v;
+  }, in);
 }
 
 // The particles' other cell arrays: radius, rotation, velocity, and the caller's.
-void particle_arrays(const Model& m, const Result& r, const Eigen::VectorXd& velocity,
-                     const VtpExtras& e, const ParticleCells& pc, Appended& a,
-                     std::ostringstream& x, const char* in) {
-  std::vector<double> radius = pc.make(1), rot = pc.make(1), vel = pc.make(3);
-  for (size_t k = 0; k < pc.n; ++k) {
-    const size_t c = pc.at(k);
-    radius[c] = m.particles.r[k];
-    rot[c] = r.u[3 * k + 2];
-    vel[3 * c] = velocity.size() ? velocity[3 * k] : 0.0;
-    vel[3 * c + 1] = velocity.size() ? velocity[3 * k + 1] : 0.0;
-    vel[3 * c + 2] = 0.0;
-  }
-  a.array(x, "Float64", "radius_m", 1, radius, in);
-  a.array(x, "Float64", "rotation_rad", 1, rot, in);
-  a.array(x, "Float64", "velocity_m_s", 3, vel, in);
-  for (const VtpArray& v : e.particle) {
-    if (v.values.size() != pc.n * v.components)
-      throw SolverError("VTK: array " + v.name + " has " + std::to_string(v.values.size()) +
-                        " values, not " + std::to_string(v.components) + " per particle");
-    std::vector<double> c = pc.make(v.components);
-    std::copy(v.values.begin(), v.values.end(), c.begin() + pc.nb * v.components);
-    a.array(x, "Float64", v.name, v.components, c, in);
+void particle_arrays(const Source& S, Appended& a, std::ostringstream& x, const char* in) {
+  const size_t nc = S.n + S.nb;
+  auto per_particle = [&S](auto value) {
+    std::vector<double> v = S.cells();
+    for (size_t k = 0; k < S.n; ++k) v[S.at(k)] = value(k);
+    return v;
+  };
+  a.array<double>(x, "Float64", "radius_m", 1, nc, [&S, per_particle] {
+    return per_particle([&S](size_t k) { return S.m.particles.r[k]; });
+  }, in);
+  a.array<double>(x, "Float64", "rotation_rad", 1, nc, [&S, per_particle] {
+    return per_particle([&S](size_t k) { return S.r.u[3 * k + 2]; });
+  }, in);
+  a.array<double>(x, "Float64", "velocity_m_s", 3, 3 * nc, [&S] {
+    std::vector<double> v = S.cells(3);
+    for (size_t k = 0; k < S.n; ++k)
+      for (int c = 0; c < 3; ++c)
+        v[3 * S.at(k) + c] = S.velocity.size() && c < 2 ? S.velocity[3 * k + c] : 0.0;
+    return v;
+  }, in);
+  for (const VtpArray& e : S.e.particle) {
+    if (e.values.size() != S.n * e.components)
+      throw SolverError("VTK: array " + e.name + " has " + std::to_string(e.values.size()) +
+                        " values, not " + std::to_string(e.components) + " per particle");
+    a.array<double>(x, "Float64", e.name, e.components, nc * e.components, [&S, &e] {
+      std::vector<double> v = S.cells(e.components);
+      std::copy(e.values.begin(), e.values.end(), v.begin() + S.nb * e.components);
+      return v;
+    }, in);
   }
 }
 
 // The bonds' cell arrays (0 on the particles' cells) and cell_kind (1 a bond, 0 a particle).
-void bond_arrays(const Result& r, const ParticleCells& pc, Appended& a, std::ostringstream& x,
-                 const char* in) {
-  const size_t nc = pc.n + pc.nb;
-  std::vector<double> N(nc, 0.0), V(nc, 0.0), M(nc, 0.0), smax(nc, 0.0), smin(nc, 0.0),
-      tau(nc, 0.0);
-  std::vector<int32_t> kind(nc, 0), broken(nc, 0);
-  for (size_t b = 0; b < pc.nb; ++b) {
-    const size_t c = b;
-    kind[c] = 1;
-    N[c] = r.bonds.N[b];
-    V[c] = r.bonds.V[b];
-    const double mi = r.bonds.Mi[b], mj = r.bonds.Mj[b];
-    M[c] = std::abs(mi) >= std::abs(mj) ? mi : mj;
-    smax[c] = r.bonds.sigma_max[b];
-    smin[c] = r.bonds.sigma_min[b];
-    tau[c] = r.bonds.tau[b];
-    broken[c] = r.bonds.broken[b];
-  }
-  a.array(x, "Int32", "cell_kind", 1, kind, in);
-  a.array(x, "Float64", "normal_force_N", 1, N, in);
-  a.array(x, "Float64", "shear_force_N", 1, V, in);
-  a.array(x, "Float64", "moment_Nm", 1, M, in);
-  a.array(x, "Float64", "bond_sigma_max_Pa", 1, smax, in);
-  a.array(x, "Float64", "bond_sigma_min_Pa", 1, smin, in);
-  a.array(x, "Float64", "bond_tau_Pa", 1, tau, in);
-  a.array(x, "Int32", "broken", 1, broken, in);
+void bond_arrays(const Source& S, Appended& a, std::ostringstream& x, const char* in) {
+  const size_t nc = S.n + S.nb;
+  const BondState& B = S.r.bonds;
+  a.array<int32_t>(x, "Int32", "cell_kind", 1, nc, [&S, nc] {
+    std::vector<int32_t> v(nc, 0);
+    std::fill(v.begin(), v.begin() + S.nb, 1);
+    return v;
+  }, in);
+  auto bond = [&S, nc](const std::vector<double>& b) {
+    std::vector<double> v(nc, 0.0);
+    std::copy(b.begin(), b.begin() + S.nb, v.begin());
+    return v;
+  };
+  a.array<double>(x, "Float64", "normal_force_N", 1, nc, [&B, bond] { return bond(B.N); }, in);
+  a.array<double>(x, "Float64", "shear_force_N", 1, nc, [&B, bond] { return bond(B.V); }, in);
+  a.array<double>(x, "Float64", "moment_Nm", 1, nc, [&S, &B, nc] {
+    std::vector<double> v(nc, 0.0);  // the end moment of larger magnitude
+    for (size_t b = 0; b < S.nb; ++b)
+      v[b] = std::abs(B.Mi[b]) >= std::abs(B.Mj[b]) ? B.Mi[b] : B.Mj[b];
+    return v;
+  }, in);
+  a.array<double>(x, "Float64", "bond_sigma_max_Pa", 1, nc,
+                  [&B, bond] { return bond(B.sigma_max); }, in);
+  a.array<double>(x, "Float64", "bond_sigma_min_Pa", 1, nc,
+                  [&B, bond] { return bond(B.sigma_min); }, in);
+  a.array<double>(x, "Float64", "bond_tau_Pa", 1, nc, [&B, bond] { return bond(B.tau); }, in);
+  a.array<int32_t>(x, "Int32", "broken", 1, nc, [&S, &B, nc] {
+    std::vector<int32_t> v(nc, 0);
+    for (size_t b = 0; b < S.nb; ++b) v[b] = B.broken[b];
+    return v;
+  }, in);
+}
+
+// The bonds' lines between the centres, then the particles' polygons through their corners.
+void topology(const Source& S, Appended& a, std::ostringstream& x, const char* in) {
+  x << "      <Lines>\n";
+  a.array<int64_t>(x, "Int64", "connectivity", 1, 2 * S.nb, [&S] {
+    std::vector<int64_t> v(2 * S.nb);
+    for (size_t b = 0; b < S.nb; ++b) {
+      v[2 * b] = S.m.bonds.i[b];
+      v[2 * b + 1] = S.m.bonds.j[b];
+    }
+    return v;
+  }, in);
+  a.array<int64_t>(x, "Int64", "offsets", 1, S.nb, [&S] {
+    std::vector<int64_t> v(S.nb);
+    for (size_t b = 0; b < S.nb; ++b) v[b] = static_cast<int64_t>(2 * b + 2);
+    return v;
+  }, in);
+  x << "      </Lines>\n      <Polys>\n";
+  a.array<int64_t>(x, "Int64", "connectivity", 1, S.n * S.sides, [&S] {
+    std::vector<int64_t> v(S.n * S.sides);
+    for (size_t q = 0; q < v.size(); ++q) v[q] = static_cast<int64_t>(S.n + q);
+    return v;
+  }, in);
+  a.array<int64_t>(x, "Int64", "offsets", 1, S.n, [&S] {
+    std::vector<int64_t> v(S.n);
+    for (size_t k = 0; k < S.n; ++k) v[k] = static_cast<int64_t>((k + 1) * S.sides);
+    return v;
+  }, in);
+  x << "      </Polys>\n";
 }
 
 void field_data(const VtpExtras& e, Appended& a, std::ostringstream& x) {
@@ -234,10 +245,12 @@ void write_vtp(const std::string& path, const Model& m, const Result& r,
                         &r.bonds.V, &r.bonds.sigma_max, &r.bonds.tau})
     check_finite(v->data(), v->size(), "stress", path);
   if (velocity.size()) check_finite(velocity.data(), velocity.size(), "velocity", path);
-  const int sides = disc_sides(static_cast<long>(n));
-  const Geometry3 g = points(m, r, extras.offset, sides);
-  const Topology t = topology(m, r, sides);
-  const ParticleCells pc{n, nb};
+  Source S{m, r, velocity, extras, disc_sides(static_cast<long>(n)), n, nb, {}, {}, {}};
+  S.windows = comparison_windows(m);
+  S.ws = extras.window_stress;
+  if (S.ws.empty() && r.consistent.xx.size() == n && !S.windows.empty())
+    S.ws = window_stress(m, r.consistent, S.windows);
+  S.of = particle_windows(m, S.windows);
 
   std::ostringstream x;
   x.precision(17);
@@ -245,23 +258,21 @@ void write_vtp(const std::string& path, const Model& m, const Result& r,
   const char* in = "        ";
   vtk::head(x);
   field_data(extras, a, x);
-  x << "    <Piece NumberOfPoints=\"" << g.pts.size() / 3 << "\" NumberOfVerts=\"0\" "
+  x << "    <Piece NumberOfPoints=\"" << S.points() << "\" NumberOfVerts=\"0\" "
     << "NumberOfLines=\"" << nb << "\" NumberOfStrips=\"0\" NumberOfPolys=\"" << n << "\">\n"
     << "      <PointData Vectors=\"displacement_m\">\n";
-  a.array(x, "Float64", "displacement_m", 3, g.disp, in);
+  a.array<double>(x, "Float64", "displacement_m", 3, 3 * S.points(),
+                  [&S] { return point_values(S, true); }, in);
   x << "      </PointData>\n      <CellData Scalars=\"sigma_xx_Pa\">\n";
-  stress_arrays(m, r, extras, pc, a, x, in);
-  particle_arrays(m, r, velocity, extras, pc, a, x, in);
-  bond_arrays(r, pc, a, x, in);
+  stress_arrays(S, a, x, in);
+  particle_arrays(S, a, x, in);
+  bond_arrays(S, a, x, in);
   x << "      </CellData>\n      <Points>\n";
-  a.array(x, "Float64", "Points", 3, g.pts, in);
-  x << "      </Points>\n      <Lines>\n";
-  a.array(x, "Int64", "connectivity", 1, t.lconn, in);
-  a.array(x, "Int64", "offsets", 1, t.loff, in);
-  x << "      </Lines>\n      <Polys>\n";
-  a.array(x, "Int64", "connectivity", 1, t.pconn, in);
-  a.array(x, "Int64", "offsets", 1, t.poff, in);
-  x << "      </Polys>\n    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
+  a.array<double>(x, "Float64", "Points", 3, 3 * S.points(),
+                  [&S] { return point_values(S, false); }, in);
+  x << "      </Points>\n";
+  topology(S, a, x, in);
+  x << "    </Piece>\n  </PolyData>\n  <AppendedData encoding=\"raw\">\n   _";
   vtk::write(path, x, a);
 }
 

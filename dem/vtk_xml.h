@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -21,20 +22,39 @@ inline void check_finite(const double* v, size_t n, const std::string& what,
       throw SolverError(path + ": refusing to write non-finite " + what + " values");
 }
 
-// The XML head (with each array's offset into the appended block) and the appended bytes.
+// The XML head (with each array's offset into the appended block) and the appended arrays,
+// each made only when the file is written, one at a time, and freed after it: a writer that held
+// every array and the appended bytes at once peaked at twice the file's size (a 24-gon per
+// particle makes the file about 2 kB a particle), above the DEM's memory model
+// (cases/scene.h, MemoryModel; Robust.MemoryModelBoundsTheMeasuredPeak).
 class Appended {
  public:
-  // `field`: an array of FieldData, whose tuple count VTK's readers take from the head.
+  // `count` values, made by `make` when the file is written.
+  template <class T>
+  void array(std::ostringstream& xml, const char* type, const std::string& name, int components,
+             size_t count, std::function<std::vector<T>()> make, const char* indent,
+             bool field = false) {
+    xml << indent << "<DataArray type=\"" << type << "\" Name=\"" << name
+        << "\" NumberOfComponents=\"" << components << "\" ";
+    // `field`: an array of FieldData, whose tuple count VTK's readers take from the head.
+    if (field) xml << "NumberOfTuples=\"" << count / components << "\" ";
+    xml << "format=\"appended\" offset=\"" << offset_ << "\"/>\n";
+    offset_ += sizeof(uint64_t) + count * sizeof(T);
+    writers_.push_back([make = std::move(make), count, name](std::ostream& out) {
+      const std::vector<T> v = make();
+      if (v.size() != count)
+        throw SolverError("VTK: array " + name + " made " + std::to_string(v.size()) +
+                          " values, not " + std::to_string(count));
+      const uint64_t bytes = v.size() * sizeof(T);
+      out.write(reinterpret_cast<const char*>(&bytes), sizeof bytes);
+      out.write(reinterpret_cast<const char*>(v.data()), static_cast<std::streamsize>(bytes));
+    });
+  }
+  // An array at hand (small ones: the supports, field data).
   template <class T>
   void array(std::ostringstream& xml, const char* type, const std::string& name, int components,
              const std::vector<T>& v, const char* indent, bool field = false) {
-    xml << indent << "<DataArray type=\"" << type << "\" Name=\"" << name
-        << "\" NumberOfComponents=\"" << components << "\" ";
-    if (field) xml << "NumberOfTuples=\"" << v.size() / components << "\" ";
-    xml << "format=\"appended\" offset=\"" << data_.size() << "\"/>\n";
-    const uint64_t bytes = v.size() * sizeof(T);
-    put(&bytes, sizeof bytes);
-    put(v.data(), bytes);
+    array<T>(xml, type, name, components, v.size(), [v] { return v; }, indent, field);
   }
   // A FieldData string, inline: VTK's XML format writes a String array in ASCII as the
   // character codes of each string followed by a 0 (vtkXMLWriter's own encoding).
@@ -45,11 +65,13 @@ class Appended {
     for (unsigned char c : value) xml << static_cast<int>(c) << ' ';
     xml << "0\n" << indent << "</DataArray>\n";
   }
-  const std::string& data() const { return data_; }
+  void write_data(std::ostream& out) const {
+    for (const auto& w : writers_) w(out);
+  }
 
  private:
-  void put(const void* p, size_t n) { data_.append(static_cast<const char*>(p), n); }
-  std::string data_;
+  uint64_t offset_ = 0;
+  std::vector<std::function<void(std::ostream&)>> writers_;
 };
 
 // The head's first lines, up to the Piece's own attributes.
@@ -63,7 +85,7 @@ inline void head(std::ostringstream& x) {
 inline void write(const std::string& path, const std::ostringstream& x, const Appended& a) {
   write_atomically(path, [&](std::ostream& out) {
     out << x.str();
-    out.write(a.data().data(), static_cast<std::streamsize>(a.data().size()));
+    a.write_data(out);
     out << "\n  </AppendedData>\n</VTKFile>\n";
   });
 }

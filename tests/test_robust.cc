@@ -152,7 +152,8 @@ TEST(Robust, KilledRunLeavesNoHalfWrittenResult) {
   const fs::path dir = fresh_dir("bbm_kill_");
   const pid_t pid = spawn_bbm({"run", BBM_SOURCE_DIR "/cases/fixed_beam_s025.toml", "--quiet",
                                "--set", "dem.solver=explicit", "--out", dir.string(),
-                               "--frame-every", "200"},
+                               // 9 frames of 42 MB (a 24-gon per particle): within 1 GiB
+                               "--frame-every", "1000"},
                               false);
   ASSERT_GT(pid, 0);
   // Wait until the first frame is in place, then kill hard.

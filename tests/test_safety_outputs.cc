@@ -103,7 +103,7 @@ TEST(SafeOutputs, TwoConcurrentRunsIntoOneFolderDoNotInterleave) {
     const long particles = j[0]["dem"]["particles"].get<long>();
     const std::string vtp = slurp(out / "dem_fixed_beam_s025.vtp");
     std::smatch m;
-    ASSERT_TRUE(std::regex_search(vtp, m, std::regex("NumberOfPoints=\"([0-9]+)\"")));
+    ASSERT_TRUE(std::regex_search(vtp, m, std::regex("NumberOfPolys=\"([0-9]+)\"")));
     EXPECT_EQ(std::stol(m[1]), particles) << "trial " << trial;
     // The report and the CSV carry the same run's deflection (the two sizes' differ in the
     // second digit: 0.38 and 0.36 mm).
