@@ -315,13 +315,15 @@ def main(vtm, png):
     win.AddRenderer(ren)
     cam = ren.GetActiveCamera()
     cam.ParallelProjectionOn()
-    cx, cy = 0.5 * (x0 + x1) + 0.06 * W, 0.5 * (y0 + y1) - 0.5 * (H + gap)
+    # From the FEM's bottom to the DEM's label above its load arrows (0.32 H and a line).
+    top, bottom = y1 + 0.5 * H, y0 - (H + gap) - 0.3 * H  # and the notes below
+    cx, cy = 0.5 * (x0 + x1) + 0.06 * W, 0.5 * (top + bottom)
     cam.SetFocalPoint(cx, cy, 0.0)
     cam.SetPosition(cx, cy, 10.0 * max(W, H))
     cam.SetViewUp(0.0, 1.0, 0.0)
-    total_h = 2 * H + gap
+    total_h = top - bottom
     # Fit the width into 74 % of the window (the scale bar takes the right) and the height.
-    cam.SetParallelScale(max(0.5 * total_h * 1.35, 0.5 * W / 0.74 * HEIGHT / WIDTH))
+    cam.SetParallelScale(max(0.5 * total_h * 1.2, 0.5 * W / 0.74 * HEIGHT / WIDTH))
     ren.ResetCameraClippingRange()
     win.Render()
 
